@@ -20,8 +20,8 @@ import dataclasses
 from twowheel_mj import analysis
 from twowheel_mj.closed_loop import simulate_closed_loop
 from twowheel_mj.programs import bowtie, stadium
-from twowheel_mj.sim import Vehicle, simulate
-from twowheel_mj.vehicle import VehicleParams
+from twowheel_mj.sim import simulate
+from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 FRICTIONS = (1.0, 0.3)
 LEAD, GAIN = 0.2, 2.0

@@ -22,7 +22,8 @@ from twowheel_mj import analysis, kinematics
 from twowheel_mj.motion import classify
 from twowheel_mj.programs import bowtie, stadium
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import SimulationError, Vehicle, simulate
+from twowheel_mj.sim import SimulationError, simulate
+from twowheel_mj.vehicle import Vehicle
 
 FIG2 = [(v_left, 5.0) for v_left in (-2.0, 0.0, 2.0, 4.0, 4.5, 5.5, 6.0, 8.0)]
 FIG3 = [(0.0, v_right) for v_right in (-5.0, -2.0, 2.0, 5.0)]

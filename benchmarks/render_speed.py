@@ -40,7 +40,8 @@ def _fps(loop, frames: int) -> float:
 def render_loops(options: render.VideoOptions, rounds: int, per_round: int) -> dict[str, float]:
     import mujoco
 
-    from twowheel_mj.sim import Vehicle, simulate
+    from twowheel_mj.sim import simulate
+    from twowheel_mj.vehicle import Vehicle
 
     vehicle = Vehicle.build()
     program = stadium(half_width=vehicle.geometry.half_width)

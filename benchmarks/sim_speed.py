@@ -20,7 +20,8 @@ import time
 import mujoco
 
 from twowheel_mj.programs import stadium
-from twowheel_mj.sim import Vehicle, plan_run, settled_data, simulate
+from twowheel_mj.sim import plan_run, settled_data, simulate
+from twowheel_mj.vehicle import Vehicle
 
 
 def main() -> None:

@@ -22,7 +22,8 @@ import numpy as np
 from twowheel_mj import kinematics
 from twowheel_mj.analysis import fit_circle
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import Vehicle, raise_on_warning, settled_data, simulate
+from twowheel_mj.sim import raise_on_warning, settled_data, simulate
+from twowheel_mj.vehicle import Vehicle
 
 V_LEFT, V_RIGHT = 2.0, 1.0
 

@@ -22,7 +22,8 @@ import time
 import numpy as np
 
 from twowheel_mj import sweep
-from twowheel_mj.sim import Vehicle, simulate
+from twowheel_mj.sim import simulate
+from twowheel_mj.vehicle import Vehicle
 
 MAP_GRID = {
     "com_height": list(np.linspace(0.4, 3.1, 10)),

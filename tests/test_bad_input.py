@@ -61,8 +61,8 @@ from twowheel_mj.closed_loop import simulate_closed_loop
 from twowheel_mj.motion import classify, classify_array
 from twowheel_mj.odometry import OdometryParams
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import SimulationError, Vehicle, simulate
-from twowheel_mj.vehicle import VehicleParams
+from twowheel_mj.sim import SimulationError, simulate
+from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 NAN, INF = math.nan, math.inf
 

@@ -11,8 +11,7 @@ import pytest
 from twowheel_mj import calibration
 from twowheel_mj.cli import main
 from twowheel_mj.odometry import OdometryParams
-from twowheel_mj.sim import Vehicle
-from twowheel_mj.vehicle import VehicleParams
+from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 R, L, SIDE = 0.35, 1.8, 4.0
 

@@ -19,8 +19,8 @@ from twowheel_mj.closed_loop import (
 )
 from twowheel_mj.programs import bowtie, stadium
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import Vehicle, simulate
-from twowheel_mj.vehicle import VehicleParams
+from twowheel_mj.sim import simulate
+from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 L = 1.8
 

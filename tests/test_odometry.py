@@ -17,8 +17,9 @@ from twowheel_mj.odometry import (
     integrate_increment,
 )
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import Vehicle, simulate
+from twowheel_mj.sim import simulate
 from twowheel_mj.trajectory import Trajectory
+from twowheel_mj.vehicle import Vehicle
 
 R, L = 0.35, 1.8
 NOMINAL = OdometryParams.nominal(R, L)

@@ -4,7 +4,7 @@ import pytest
 
 from twowheel_mj import render, report
 from twowheel_mj.cli import main
-from twowheel_mj.sim import Vehicle
+from twowheel_mj.vehicle import Vehicle
 
 
 def test_paper_quick_writes_figures_videos_and_report(tmp_path, capsys):

@@ -7,7 +7,8 @@ from PIL import Image
 from twowheel_mj import plots
 from twowheel_mj.programs import bowtie
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import Vehicle, simulate
+from twowheel_mj.sim import simulate
+from twowheel_mj.vehicle import Vehicle
 
 
 @pytest.fixture(scope="module")

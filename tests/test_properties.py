@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 from twowheel_mj import kinematics
 from twowheel_mj.motion import classify
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import SimulationError, Vehicle, simulate
+from twowheel_mj.sim import SimulationError, simulate
+from twowheel_mj.vehicle import Vehicle
 
 speeds = st.floats(min_value=-12.0, max_value=12.0, allow_nan=False)  # servo limit: 10.5 m/s
 durations = st.floats(min_value=0.0, max_value=3.0, allow_nan=False)

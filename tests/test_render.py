@@ -12,7 +12,8 @@ from twowheel_mj import render
 from twowheel_mj.cli import main
 from twowheel_mj.programs import stadium
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import Vehicle, simulate
+from twowheel_mj.sim import simulate
+from twowheel_mj.vehicle import Vehicle
 
 SMALL = render.VideoOptions(width=160, height=96, fps=10, speed=4.0, camera="top")
 

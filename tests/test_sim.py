@@ -16,9 +16,9 @@ from twowheel_mj.cli import main
 from twowheel_mj.motion import MotionType, classify
 from twowheel_mj.programs import bowtie, stadium
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import SimulationError, Vehicle, simulate
+from twowheel_mj.sim import SimulationError, simulate
 from twowheel_mj.trajectory import CSV_COLUMNS, Trajectory
-from twowheel_mj.vehicle import VehicleParams
+from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 
 @pytest.fixture(scope="module")

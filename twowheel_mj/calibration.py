@@ -48,8 +48,8 @@ from twowheel_mj._validate import finite_array, finite_number
 from twowheel_mj.closed_loop import simulate_closed_loop
 from twowheel_mj.odometry import OdometryParams
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import Vehicle
 from twowheel_mj.trajectory import Trajectory
+from twowheel_mj.vehicle import Vehicle
 
 __all__ = [
     "UMBMARK_SIDE",

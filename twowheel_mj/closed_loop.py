@@ -53,8 +53,9 @@ import numpy as np
 from twowheel_mj._validate import finite_number
 from twowheel_mj.odometry import Encoders, Odometry, OdometryParams
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import Vehicle, check_program, simulate_controlled
+from twowheel_mj.sim import check_program, simulate_controlled
 from twowheel_mj.trajectory import Trajectory
+from twowheel_mj.vehicle import Vehicle
 
 __all__ = [
     "JUDGES",

@@ -46,7 +46,7 @@ if TYPE_CHECKING:
     import mujoco
 
     from twowheel_mj.segments import Program
-    from twowheel_mj.sim import Vehicle
+    from twowheel_mj.vehicle import Vehicle
 
 __all__ = [
     "CAMERAS",
@@ -488,7 +488,7 @@ class VideoRenderer:
     ):
         """Args:
         trajectory: the run to show (N >= 1 samples).
-        vehicle: the `twowheel_mj.sim.Vehicle` it ran on.
+        vehicle: the `twowheel_mj.vehicle.Vehicle` it ran on.
         program: its program, for the planned-path guide and the segment count (optional).
         options: size, camera, trails, overlay (default `VideoOptions()`).
 
@@ -772,7 +772,7 @@ def render_video(
     Args:
       trajectory: the run.
       path: the video file, ``.mp4`` or ``.gif``.
-      vehicle: the `twowheel_mj.sim.Vehicle` it ran on.
+      vehicle: the `twowheel_mj.vehicle.Vehicle` it ran on.
       program: its program (planned-path guide, segment count); optional.
       options: `VideoOptions` (size, fps, time-lapse, camera, duration).
       progress: True prints a progress line to stderr about every 2 s; a callable gets

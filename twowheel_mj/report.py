@@ -376,7 +376,7 @@ def run_paper(
       ValueError: ``out`` is not a writable folder (before anything runs).
       RenderError: no OpenGL context for the videos.
     """
-    from twowheel_mj.sim import Vehicle
+    from twowheel_mj.vehicle import Vehicle
 
     say = log or (lambda line: print(line, flush=True))
     folder = check_out_dir(out)

@@ -45,14 +45,11 @@ from twowheel_mj.sim import (
     MIN_UPRIGHT,
     SETTLE_TIME,
     RunPlan,
-    Vehicle,
     build_trajectory,
-    place,
     plan_run,
-    upright_of,
 )
 from twowheel_mj.trajectory import Trajectory, atomic_write
-from twowheel_mj.vehicle import VehicleParams, read_geometry
+from twowheel_mj.vehicle import Vehicle, VehicleParams, place, read_geometry, upright_of
 
 __all__ = [
     "DRIVE_AXES",

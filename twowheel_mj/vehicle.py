@@ -35,12 +35,16 @@ __all__ = [
     "RIGHT_WHEEL_JOINT",
     "ROOT_JOINT",
     "Geometry",
+    "Vehicle",
     "VehicleIndex",
     "VehicleParams",
     "make_model",
     "make_spec",
+    "place",
     "read_geometry",
     "scene_path",
+    "upright_of",
+    "yaw_of",
 ]
 
 # Names in models/twowheel.xml and models/scene.xml, kept in one place.
@@ -629,3 +633,77 @@ def read_geometry(model: mujoco.MjModel) -> Geometry:
         left_wheel_radius=float(model.geom_size[ix.left_wheel_geom, 0]),
         right_wheel_radius=float(model.geom_size[ix.right_wheel_geom, 0]),
     )
+
+
+# Sensor names in models/twowheel.xml, in the order they are read.
+_SENSORS = {
+    "axle_pos": 3,
+    "axle_quat": 4,
+    "axle_linvel": 3,
+    "axle_angvel": 3,
+    "vehicle_com": 3,
+    "left_wheel_pos": 3,
+    "right_wheel_pos": 3,
+    "left_wheel_angle": 1,
+    "right_wheel_angle": 1,
+    "left_wheel_speed": 1,
+    "right_wheel_speed": 1,
+    "left_wheel_touch": 1,
+    "right_wheel_touch": 1,
+    "caster_touch": 1,
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Vehicle:
+    """A compiled vehicle model with its names resolved and its geometry read back.
+
+    Build once (`Vehicle.build`) and reuse for many runs: compiling costs more than a short run.
+
+    Attributes:
+      model: the compiled `mujoco.MjModel` (scene + vehicle).
+      index: ids and addresses of the vehicle's elements.
+      geometry: L, wheel radius, masses... as compiled (the single source of truth).
+      params: the parameters it was built from.
+    """
+
+    model: mujoco.MjModel
+    index: VehicleIndex
+    geometry: Geometry
+    params: VehicleParams
+
+    @classmethod
+    def build(cls, params: VehicleParams | None = None) -> Vehicle:
+        params = VehicleParams() if params is None else params
+        if not isinstance(params, VehicleParams):
+            raise ValueError(f"params must be a VehicleParams, got {type(params).__name__}")
+        model = make_model(params)
+        return cls(model, VehicleIndex.from_model(model), read_geometry(model), params)
+
+    def sensor_slices(self) -> dict[str, slice]:
+        """Where each named sensor sits in ``data.sensordata``."""
+        slices = {}
+        for name, dim in _SENSORS.items():
+            sensor = self.model.sensor(name)
+            if int(sensor.dim[0]) != dim:
+                raise ValueError(f"sensor {name!r} has dim {sensor.dim[0]}, expected {dim}")
+            slices[name] = slice(int(sensor.adr[0]), int(sensor.adr[0]) + dim)
+        return slices
+
+
+def yaw_of(quat: np.ndarray) -> np.ndarray:
+    """Heading (rad, in (-pi, pi]) of unit quaternions (w, x, y, z), shape (..., 4) -> (...)."""
+    w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def upright_of(quat: np.ndarray) -> np.ndarray:
+    """z component of the body's up axis for quaternions (w, x, y, z): 1 level, 0 on its side."""
+    return 1.0 - 2.0 * (quat[..., 1] ** 2 + quat[..., 2] ** 2)
+
+
+def place(qpos: np.ndarray, root: int, pose0: tuple[float, float, float]) -> None:
+    """Put P at ``pose0`` (x m, y m, theta rad) in a free joint's qpos starting at ``root``."""
+    x0, y0, theta0 = pose0
+    qpos[root : root + 2] = (x0, y0)
+    qpos[root + 3 : root + 7] = (math.cos(theta0 / 2), 0.0, 0.0, math.sin(theta0 / 2))

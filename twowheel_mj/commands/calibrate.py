@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj import calibration
     from twowheel_mj._validate import finite_number
     from twowheel_mj.odometry import OdometryParams
-    from twowheel_mj.sim import Vehicle
+    from twowheel_mj.vehicle import Vehicle
 
     belief = finite_number("--track-belief", args.track_belief, "", minimum=0.0, strict=True)
     params = dataclasses.replace(

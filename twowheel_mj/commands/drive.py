@@ -29,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj import analysis
     from twowheel_mj.motion import classify
     from twowheel_mj.segments import Program, Segment
-    from twowheel_mj.sim import Vehicle, simulate
+    from twowheel_mj.sim import simulate
+    from twowheel_mj.vehicle import Vehicle
 
     motion = classify(args.vl, args.vr)
     from twowheel_mj.trajectory import check_output_file

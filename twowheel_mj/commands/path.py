@@ -40,8 +40,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from twowheel_mj import analysis
     from twowheel_mj.programs import BUILTIN_PROGRAMS, resolve_program
-    from twowheel_mj.sim import Vehicle, simulate
+    from twowheel_mj.sim import simulate
     from twowheel_mj.trajectory import check_output_file
+    from twowheel_mj.vehicle import Vehicle
 
     video_options(args)  # refuse a bad --video FILE or option before the run
     if args.csv:
