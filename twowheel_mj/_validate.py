@@ -64,3 +64,17 @@ def _show(value: Any) -> str:
         return repr(value.tolist() if isinstance(value, np.ndarray) else value)
     bad = array[~np.isfinite(array.astype(float))] if array.dtype.kind == "f" else array.ravel()
     return f"an array of shape {array.shape} containing {bad.ravel()[:3].tolist()!r}"
+
+
+def check_int(name: str, value: Any, *, minimum: int | None = None, note: str = "") -> int:
+    """``value`` if it is an integer (not a bool), optionally >= ``minimum``, else ValueError
+    naming it (``note`` is added in brackets, e.g. "0: all CPUs")."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | np.integer)
+        or (minimum is not None and value < minimum)
+    ):
+        bound = "" if minimum is None else f" >= {minimum}"
+        extra = f" ({note})" if note else ""
+        raise ValueError(f"{name} must be an integer{bound}{extra}, got {value!r}")
+    return int(value)

@@ -199,7 +199,7 @@ class _Tracker:
 
 
 class _SegmentController:
-    """The `twowheel_mj.sim.Controller` for a closed-loop program (pure Python floats: it runs
+    """The `twowheel_mj.stepping.Controller` for a closed-loop program (pure Python floats: it runs
     after every physics step)."""
 
     def __init__(
@@ -242,6 +242,7 @@ class _SegmentController:
         self.end_times: list[float] = []
         self.timed_out: list[bool] = []
         self.done = False
+        self._odometry_log: list[tuple[float, float, float]] = []
 
     # What the judge sees ----------------------------------------------------------------
     def _judged(self) -> tuple[float, float, float, float]:
@@ -252,8 +253,9 @@ class _SegmentController:
         o = self._odometry
         return o.pose[0], o.pose[1], o.pose[2], o.distance
 
-    def odometry_pose(self) -> tuple[float, float, float]:
-        return self._pose0 if self._odometry is None else self._odometry.pose
+    def odometry_log(self) -> np.ndarray:
+        """Odometry pose after each observed step (x m, y m, theta rad), shape (steps + 1, 3)."""
+        return np.array(self._odometry_log)
 
     # Segment logic ------------------------------------------------------------------------
     def _begin_segment(self) -> None:
@@ -314,9 +316,11 @@ class _SegmentController:
             self._truth = _Tracker(pose, self._theta0)
             self._begin_segment()
             self._advance()
+            self._odometry_log.append(self._odometry.pose)
             return False
         self._odometry.update(*reading)
         self._truth.update(pose)
+        self._odometry_log.append(self._odometry.pose)
         before = self.segment, self.done
         self._advance()
         return (self.segment, self.done) != before
@@ -443,16 +447,14 @@ def simulate_closed_loop(
         stop_lead=stop_lead,
     )
     limit = sum(timeout_factor * s.segment.duration + timeout_margin for s in segments)
-    radius = geometry.wheel_radius
-    commands = np.array([(s.segment.v_left / radius, s.segment.v_right / radius) for s in segments])
-    trajectory = simulate_controlled(
+    trajectory, steps = simulate_controlled(
         controller,
         program.pose0,
         vehicle=vehicle,
         max_steps=int(math.ceil(limit / timestep)) + 2,
         record_every=record_every,
-        nominal_commands=commands,
     )
+    trajectory = dataclasses.replace(trajectory, odometry=controller.odometry_log()[steps])
     return ClosedLoopRun(
         trajectory=trajectory,
         end_times=np.array(controller.end_times),

@@ -1,0 +1,620 @@
+"""The stepping core: settle, command, step, record and check, for one simulation or a batch.
+
+Every runner of the project is this one loop with a different command source:
+
+- `Schedule`: open-loop commands fixed in advance per range of physics steps (a `Program`'s
+  segments, a motion profile's ramps, one schedule per simulation of a batch);
+- `ControllerSource`: a `Controller` that sees the sensors after every physics step and decides
+  the next command and when a segment ends (closed-loop segments, a user's controller).
+
+An engine holds the physics state: `SingleEngine` (one ``MjData``, faults raise
+`SimulationError`) or `BatchEngine` (``mujoco.batch.Batch``, a faulty simulation is stopped alone
+and keeps what it recorded). `run` asks the source how many steps its command holds, steps the
+engine that far in C (``nstep``), records a sample every ``record_every`` steps and at every step
+that ends a segment, and checks the samples for faults in blocks. `build_trajectory` turns the
+recording into a `Trajectory`.
+
+Timing: MuJoCo computes the sensors at the start of ``mj_step``, before it integrates, so a row
+read after step s holds the state at step s - 1; `Trajectory.t` carries that state's own time.
+A command source sees the same rows: a one-step (2 ms by default) sensor latency.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from typing import Protocol
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+from twowheel_mj.trajectory import Trajectory
+from twowheel_mj.vehicle import Vehicle, place, upright_of, yaw_of
+
+__all__ = [
+    "CHECK_BLOCK",
+    "MAX_WHEEL_LIFT",
+    "MIN_UPRIGHT",
+    "SETTLE_TIME",
+    "BatchEngine",
+    "CommandSource",
+    "Controller",
+    "ControllerSource",
+    "Recording",
+    "Schedule",
+    "SimulationError",
+    "SingleEngine",
+    "build_trajectory",
+    "raise_on_warning",
+    "run",
+]
+
+SETTLE_TIME = 0.3
+"""Seconds the vehicle rests with zero commands before the run starts (s).
+
+The model starts with its wheels exactly touching the floor; the soft contacts then sink to
+their equilibrium depth within a few contact time constants (4 ms), so 0.3 s is ample."""
+
+MAX_WHEEL_LIFT = 0.02
+"""Default limit on a wheel centre's rise above its resting height (m) before a run is stopped.
+
+2 cm is ~6% of the paper vehicle's wheel radius: a wheel that high is off the ground (the vehicle
+tips, or its sliding wheels hop) and the kinematic model no longer describes it. None disables
+the check (the slip sweeps record lift instead)."""
+
+MIN_UPRIGHT = math.cos(math.radians(45.0))
+"""A chassis whose up axis tilts more than 45 deg from vertical has flipped over."""
+
+CHECK_BLOCK = 50
+"""Samples between fault checks of a single run (0.5 s at the defaults): checking every sample
+in Python costs more than the recording itself; a fault is still reported at its own sample."""
+
+
+class SimulationError(ValueError):
+    """The physics left the regime a run can report on: divergence, a flip, a lifted wheel.
+
+    A ValueError because the inputs (speeds, timestep, vehicle) caused it; the message names the
+    time, the segment and the likely fix. ``time`` and ``segment`` hold the same facts.
+    """
+
+    def __init__(self, message: str, *, time: float, segment: int):
+        super().__init__(f"at t = {time:.3f} s (segment {segment}): {message}")
+        self.time = time
+        self.segment = segment
+
+
+# Command sources --------------------------------------------------------------------------
+
+
+class CommandSource(Protocol):
+    """What `run` drives: commands for the next steps, and when the run and its segments end."""
+
+    done: bool
+    """True once the source has no more commands: the run ends."""
+
+    def command(self) -> tuple[np.ndarray, int, int]:
+        """(ctrl, segment, hold): wheel servo commands (left, right) (rad/s), shape (2,) or
+        (nsim, 2); the segment they belong to; how many physics steps they hold (>= 1) before
+        the source needs to see the sensors again."""
+
+    def observe(self, step: int, sensordata: np.ndarray) -> bool:
+        """Read the sensors after ``step`` steps, when the last command's hold ran out; True
+        when that step ended a segment (a sample is taken)."""
+
+
+@dataclasses.dataclass
+class Schedule:
+    """Open-loop commands: piece k runs physics steps [starts[k], starts[k + 1]).
+
+    Attributes:
+      starts: first step of each piece, then the total step count, shape (K + 1,) int.
+      commands: wheel servo commands per piece (rad/s), shape (K, 2), or (K, nsim, 2) for a
+        batch whose simulations share the timing.
+      segment: program segment of each piece, shape (K,) int (non-decreasing).
+    """
+
+    starts: np.ndarray
+    commands: np.ndarray
+    segment: np.ndarray
+
+    def __post_init__(self) -> None:
+        self._starts = [int(v) for v in self.starts]
+        self._segments = [int(v) for v in self.segment]
+        self._piece = -1
+        self.done = self._starts[-1] == 0
+        self._next_piece()
+
+    def _next_piece(self) -> None:
+        """Move to the next piece that runs at least one step (empty ones never run)."""
+        self._piece += 1
+        last = len(self._segments) - 1
+        while self._piece < last and self._starts[self._piece + 1] <= self._starts[self._piece]:
+            self._piece += 1
+
+    def command(self) -> tuple[np.ndarray, int, int]:
+        k = self._piece
+        return self.commands[k], self._segments[k], self._starts[k + 1] - self._starts[k]
+
+    def observe(self, step: int, sensordata: np.ndarray) -> bool:
+        """At the end of a piece: True when the next piece belongs to another segment."""
+        segment = self._segments[self._piece]
+        if step >= self._starts[-1]:
+            self.done = True
+            return True
+        self._next_piece()
+        return self._segments[self._piece] != segment
+
+
+class Controller(Protocol):
+    """A closed-loop command source for `ControllerSource`: pose and encoders in, commands out.
+
+    It sees the sensors one physics step late (see the module docstring).
+    """
+
+    segment: int
+    """Index of the segment now running (advanced by `observe` when one ends)."""
+
+    def observe(
+        self, time: float, pose: tuple[float, float, float], wheel_angle: tuple[float, float]
+    ) -> bool:
+        """Take a reading: true pose of P (x m, y m, yaw rad in (-pi, pi]) and encoder joint
+        angles (rad). Returns True when this reading ended the running segment."""
+
+    def command(self) -> tuple[float, float] | None:
+        """Wheel servo commands (left, right) (rad/s) for the next step; None when done."""
+
+
+class ControllerSource:
+    """A `Controller` as a `CommandSource`: one physics step per command.
+
+    Args:
+      controller: the controller.
+      vehicle: the vehicle (where its sensors sit in ``sensordata``).
+      timestep: physics timestep (s).
+      max_steps: stop with `SimulationError` past this many steps.
+    """
+
+    def __init__(
+        self, controller: Controller, vehicle: Vehicle, *, timestep: float, max_steps: int
+    ):
+        slices = vehicle.sensor_slices()
+        self._pos, self._quat = slices["axle_pos"], slices["axle_quat"]
+        self._left = slices["left_wheel_angle"].start
+        self._right = slices["right_wheel_angle"].start
+        self.controller = controller
+        self._dt = timestep
+        self._max_steps = max_steps
+        self._next: tuple[float, float] | None = None
+        self._segment = 0
+        self.done = False
+        self._started = False
+
+    def _reading(self, sensordata: np.ndarray):
+        p = sensordata[self._pos]
+        pose = (float(p[0]), float(p[1]), float(yaw_of(sensordata[self._quat])))
+        return pose, (float(sensordata[self._left]), float(sensordata[self._right]))
+
+    def start(self, sensordata: np.ndarray) -> None:
+        """Show the controller the settled state (time 0)."""
+        self.controller.observe(0.0, *self._reading(sensordata))
+        self._next = self.controller.command()
+        self.done = self._next is None
+
+    def command(self) -> tuple[np.ndarray, int, int]:
+        ctrl = (0.0, 0.0) if self._next is None else self._next
+        return np.asarray(ctrl, dtype=float), self._segment, 1
+
+    def observe(self, step: int, sensordata: np.ndarray) -> bool:
+        ended = self.controller.observe(step * self._dt, *self._reading(sensordata))
+        self._next = self.controller.command()
+        self._segment = self.controller.segment
+        self.done = self._next is None
+        if not self.done and step >= self._max_steps:
+            raise SimulationError(
+                f"the controller did not finish within {self._max_steps} steps",
+                time=step * self._dt,
+                segment=self._segment,
+            )
+        return ended or self.done
+
+
+# Engines ------------------------------------------------------------------------------------
+
+
+def raise_on_warning(
+    data: mujoco.MjData, *, time: float, segment: int, until: float | None = None
+) -> None:
+    """Raise `SimulationError` if MuJoCo has counted any warning in ``data``.
+
+    ``until`` (s), when given, says the warning came between ``time`` and ``until``.
+    """
+    counts = data.warning.number
+    if np.any(counts):
+        kinds = [mujoco.mjtWarning(i).name.removeprefix("mjWARN_") for i in np.flatnonzero(counts)]
+        hint = ""
+        if "BADQACC" in kinds or "BADQPOS" in kinds or "BADQVEL" in kinds:
+            hint = "; the physics diverged: use a smaller timestep or softer actuator gain"
+        window = f" (between t = {time:.3f} and {until:.3f} s)" if until is not None else ""
+        raise SimulationError(
+            f"MuJoCo warning {', '.join(kinds)}{window}{hint}", time=time, segment=segment
+        )
+
+
+class _LiftCheck:
+    """Flips and lifted wheels in blocks of sensordata rows."""
+
+    def __init__(self, vehicle: Vehicle, max_wheel_lift: float | None):
+        if max_wheel_lift is not None and not (
+            isinstance(max_wheel_lift, int | float)
+            and not isinstance(max_wheel_lift, bool)
+            and max_wheel_lift > 0
+        ):
+            raise ValueError(
+                f"max_wheel_lift must be a number > 0 m or None, got {max_wheel_lift!r}"
+            )
+        slices = vehicle.sensor_slices()
+        self.quat = slices["axle_quat"]
+        self.lift_index = [slices["left_wheel_pos"].start + 2, slices["right_wheel_pos"].start + 2]
+        self.max_wheel_lift = max_wheel_lift
+        self.rest_height: np.ndarray | None = None
+
+    def first_fault(self, rows: np.ndarray) -> tuple[int, str] | None:
+        """(row index, message) of the first flipped or lifted row among ``rows`` (k, nsd)."""
+        flipped = upright_of(rows[:, self.quat]) < MIN_UPRIGHT
+        lifted = np.zeros(len(rows), dtype=bool)
+        if self.max_wheel_lift is not None:
+            lift = rows[:, self.lift_index] - self.rest_height
+            lifted = np.any(lift > self.max_wheel_lift, axis=1)
+        bad = np.flatnonzero(flipped | lifted)
+        if not bad.size:
+            return None
+        i = int(bad[0])
+        if flipped[i]:
+            return i, (
+                "the vehicle flipped over (chassis tilted beyond 45 deg); lower com_height "
+                "or the speeds"
+            )
+        high, low = (0, 1) if lift[i, 0] > lift[i, 1] else (1, 0)
+        side, other = ("left", "right") if high == 0 else ("right", "left")
+        # A lifted wheel is a roll (tipping) or the hop of wheels sliding sideways (measured up
+        # to 1.8 cm, docs/slip_study.md); one sample cannot tell them apart, so say both.
+        return i, (
+            f"the {side} wheel left the ground ({lift[i, high] * 1000:.1f} mm above rest, the "
+            f"{other} {lift[i, low] * 1000:.1f} mm; limit {self.max_wheel_lift * 1000:g} mm): "
+            "the vehicle is tipping, or hopping as it slides; lower the lateral acceleration "
+            "or com_height"
+        )
+
+
+class SingleEngine:
+    """One simulation on one ``MjData``; a fault raises `SimulationError`.
+
+    Args:
+      vehicle: the built vehicle.
+      max_wheel_lift: stop when a wheel centre rises more than this (m) above rest; None: never.
+    """
+
+    check_every = CHECK_BLOCK
+
+    def __init__(self, vehicle: Vehicle, *, max_wheel_lift: float | None = MAX_WHEEL_LIFT):
+        self.vehicle = vehicle
+        self.model = vehicle.model
+        self.data = mujoco.MjData(self.model)
+        self._faults = _LiftCheck(vehicle, max_wheel_lift)
+        self._motors = [vehicle.index.left_motor, vehicle.index.right_motor]
+        self.sensordata = self.data.sensordata
+        self.active = True
+
+    def settle(self, pose0: tuple[float, float, float]) -> None:
+        """P at ``pose0`` (x m, y m, theta rad), `SETTLE_TIME` at rest, time 0, sensors fresh.
+
+        The wheels start exactly touching the floor; the soft contacts sink to equilibrium.
+        """
+        model, data = self.model, self.data
+        place(data.qpos, self.vehicle.index.root_qpos_adr, pose0)
+        mujoco.mj_forward(model, data)
+        mujoco.mj_step(model, data, nstep=max(1, int(round(SETTLE_TIME / model.opt.timestep))))
+        raise_on_warning(data, time=0.0, segment=0)
+        data.time = 0.0
+        mujoco.mj_forward(model, data)
+        self._faults.rest_height = self.sensordata[self._faults.lift_index].copy()
+
+    def set_ctrl(self, ctrl: np.ndarray) -> None:
+        self.data.ctrl[self._motors] = ctrl
+
+    def step(self, nstep: int) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=nstep)
+
+    def check(self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray) -> None:
+        """Warnings counted so far, then flips/lifts among ``rows``; raises on the first."""
+        if self.data.warning.number.any():
+            # MuJoCo resets the state (time included) when it diverges: name the window.
+            raise_on_warning(
+                self.data, time=float(times[0]), segment=int(segments[0]),
+                until=float(times[-1]),
+            )  # fmt: skip
+        fault = self._faults.first_fault(rows)
+        if fault is not None:
+            i, message = fault
+            raise SimulationError(message, time=float(times[i]), segment=int(segments[i]))
+
+
+class BatchEngine:
+    """Simulations of several vehicle models stepped together by ``mujoco.batch.Batch``.
+
+    A simulation that faults (a MuJoCo warning, a flip, an error raised inside MuJoCo) is stopped
+    alone: its ``status``, ``fail_time``, ``message`` and ``n_recorded`` say where. Wheel lift is
+    not a fault here (a sweep measures it).
+
+    Args:
+      vehicles: one per simulation, all of one vehicle structure and timestep.
+      nthread: batch threads (0: all CPUs).
+      progress: called with the number of physics steps just run, summed over simulations.
+    """
+
+    check_every = 1
+
+    def __init__(
+        self,
+        vehicles: Sequence[Vehicle],
+        *,
+        nthread: int = 0,
+        progress: Callable[[int], None] | None = None,
+    ):
+        first = vehicles[0]
+        self.vehicle = first
+        self.model = first.model
+        self.nsim = len(vehicles)
+        self.batch = mjbatch.Batch(first.model, self.nsim, nthread)
+        self.batch.set_models([v.model for v in vehicles])
+        # Derived fields must be bound before the calls that fill them.
+        self.sensordata = self.batch.bind("sensordata")
+        self._ctrl = self.batch.bind("ctrl")
+        self._motors = [first.index.left_motor, first.index.right_motor]
+        self._quat = first.sensor_slices()["axle_quat"]
+        self._progress = progress
+        self._dt = float(first.model.opt.timestep)
+        self._step = 0
+        self._samples = 0
+        self.status = ["ok"] * self.nsim
+        self.fail_time = [math.nan] * self.nsim
+        self.message = [""] * self.nsim
+        self.n_recorded = np.zeros(self.nsim, dtype=np.int64)
+        self.alive = np.ones(self.nsim, dtype=bool)
+        self.active = True
+
+    def _stop(self, sims, kind: str, time: float, text: str) -> None:
+        for sim in sims:
+            if self.alive[sim]:
+                self.alive[sim] = False
+                self.status[sim], self.fail_time[sim], self.message[sim] = kind, time, text
+                self.n_recorded[sim] = self._samples
+        self.active = bool(self.alive.any())
+
+    def _call(self, method: Callable[..., None], time: float, **kwargs) -> None:
+        ids = np.flatnonzero(self.alive).astype(np.int32)
+        if ids.size == 0:
+            return
+        try:
+            method(ids=ids if ids.size < self.nsim else None, **kwargs)
+        except mjbatch.SimulationError as error:
+            for sim in error.ids:
+                self._stop([int(sim)], "error", time, self.batch.error(int(sim)))
+
+    def _check_state(self, time: float) -> None:
+        counts = self.batch.warning[:, :, 1]
+        for sim in np.flatnonzero(self.alive & np.any(counts > 0, axis=1)):
+            kinds = [mujoco.mjtWarning(k).name.removeprefix("mjWARN_") for k in
+                     np.flatnonzero(counts[sim])]  # fmt: skip
+            self._stop([int(sim)], "warning", time, f"MuJoCo warning {', '.join(kinds)}")
+        flipped = np.flatnonzero(self.alive & (upright_of(self.sensordata[:, self._quat]) <
+                                               MIN_UPRIGHT))  # fmt: skip
+        self._stop(flipped.tolist(), "flipped", time, "chassis tilted beyond 45 deg")
+
+    def settle(self, poses: Sequence[tuple[float, float, float]]) -> None:
+        """As `SingleEngine.settle`, each simulation at its own pose."""
+        batch = self.batch
+        batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        qpos = batch.bind("qpos")
+        root = self.vehicle.index.root_qpos_adr
+        for sim, pose in enumerate(poses):
+            place(qpos[sim], root, pose)
+        self._call(batch.forward, 0.0)
+        self._call(batch.step, 0.0, nstep=max(1, int(round(SETTLE_TIME / self._dt))))
+        self._check_state(0.0)
+        batch.bind("time")[:] = 0.0
+        self._call(batch.forward, 0.0)
+        self._samples = 1  # the settled state is the first sample
+
+    @property
+    def steps_run(self) -> int:
+        """Physics steps the batch has run since settling."""
+        return self._step
+
+    def set_ctrl(self, ctrl: np.ndarray) -> None:
+        self._ctrl[:, self._motors] = ctrl
+
+    def step(self, nstep: int) -> None:
+        self._call(self.batch.step, (self._step + nstep) * self._dt, nstep=nstep)
+        self._step += nstep
+        if self._progress is not None:
+            self._progress(nstep * self.nsim)
+
+    def check(self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray) -> None:
+        """Stop the simulations that faulted at the latest sample (one sample at a time)."""
+        self._samples += len(rows)
+        self._check_state(float(times[-1]))
+
+
+# The loop -----------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class Recording:
+    """The samples `run` took.
+
+    Attributes:
+      steps: physics steps run before each sample (0 = the settled start), shape (N,) int.
+      sensors: sensordata rows, shape (N, nsensordata), or (N, nsim, nsensordata).
+      ctrl: commands in effect up to each sample (rad/s), shape (N, 2) or (N, nsim, 2).
+      segment: segment that ran up to each sample, shape (N,) int.
+      timestep: physics timestep (s).
+    """
+
+    steps: np.ndarray
+    sensors: np.ndarray
+    ctrl: np.ndarray
+    segment: np.ndarray
+    timestep: float
+
+    @property
+    def times(self) -> np.ndarray:
+        """Time of the state each sample holds (s), as `Trajectory.t`."""
+        return np.maximum(self.steps - 1, 0) * self.timestep
+
+
+class _Rows:
+    """A growing array of rows (amortised doubling: no per-row Python object is kept)."""
+
+    def __init__(self, first: np.ndarray, capacity: int = 1024):
+        first = np.asarray(first)
+        self.data = np.empty((capacity, *first.shape), dtype=first.dtype)
+        self.data[0] = first
+        self.n = 1
+
+    def grow(self) -> None:
+        self.data = np.concatenate([self.data, np.empty_like(self.data)])
+
+    def since(self, first: int) -> np.ndarray:
+        return self.data[first : self.n]
+
+    def array(self) -> np.ndarray:
+        return self.data[: self.n].copy()
+
+
+def run(engine, source: CommandSource, *, record_every: int) -> Recording:
+    """Drive a settled ``engine`` with ``source`` until it is done; sample and check on the way.
+
+    The source is consulted only when the hold of its last command runs out: it then sees the
+    sensors (`CommandSource.observe`) and gives the next command. A sample is taken after every
+    ``record_every``-th step, after every step that ended a segment and at the end; the first
+    sample is the settled state. Faults are checked every ``engine.check_every`` samples and at
+    the end.
+
+    Raises:
+      SimulationError: from a `SingleEngine` (or the source) on a fault.
+    """
+    dt = float(engine.model.opt.timestep)
+    sensordata = engine.sensordata
+    rows = _Rows(sensordata)
+    steps = [0]
+    ctrl, segment, left = source.command()
+    change_steps, change_ctrl, change_segment = [0], [ctrl], [segment]
+    engine.set_ctrl(ctrl)
+    block, unchecked, step, done = engine.check_every, 0, 0, source.done
+    while not done and engine.active:
+        n = record_every - step % record_every
+        if left < n:
+            n = left
+        engine.step(n)
+        step += n
+        left -= n
+        sample = step % record_every == 0
+        if left == 0:
+            sample |= source.observe(step, sensordata)
+            done = source.done
+            if not done:
+                command, segment, left = source.command()
+                if command is not ctrl:
+                    ctrl = command
+                    engine.set_ctrl(ctrl)
+                change_steps.append(step)
+                change_ctrl.append(ctrl)
+                change_segment.append(segment)
+        if sample or done:
+            if rows.n == len(rows.data):
+                rows.grow()
+            rows.data[rows.n] = sensordata
+            rows.n += 1
+            steps.append(step)
+            unchecked += 1
+            if unchecked >= block or done:
+                _check(engine, rows, steps, change_steps, change_segment, unchecked, dt)
+                unchecked = 0
+    if unchecked:
+        _check(engine, rows, steps, change_steps, change_segment, unchecked, dt)
+    sample_steps = np.array(steps, dtype=np.int64)
+    # The command (and segment) in effect up to a sample is the last one set before its step.
+    piece = _piece_of(change_steps, sample_steps)
+    return Recording(
+        steps=sample_steps,
+        sensors=rows.array(),
+        ctrl=np.array(change_ctrl, dtype=float)[piece],
+        segment=np.array(change_segment, dtype=np.int64)[piece],
+        timestep=dt,
+    )
+
+
+def _piece_of(change_steps: list[int], sample_steps: np.ndarray) -> np.ndarray:
+    """Index of the command that ran the step before each sample (the first for sample 0)."""
+    before = np.maximum(sample_steps - 1, 0)
+    return np.searchsorted(np.array(change_steps), before, side="right") - 1
+
+
+def _check(engine, rows: _Rows, steps: list[int], change_steps, change_segment, count: int,
+           dt: float) -> None:  # fmt: skip
+    """Check the last ``count`` samples."""
+    sample_steps = np.array(steps[-count:], dtype=np.int64)
+    segments = np.array(change_segment)[_piece_of(change_steps, sample_steps)]
+    times = np.maximum(sample_steps - 1, 0) * dt
+    engine.check(rows.since(rows.n - count), times, segments)
+
+
+def build_trajectory(
+    vehicle: Vehicle,
+    recording: Recording,
+    pose0: tuple[float, float, float],
+    *,
+    sim: int | None = None,
+    count: int | None = None,
+) -> Trajectory:
+    """A `Trajectory` from ``recording`` (of simulation ``sim`` of a batch, its first
+    ``count`` samples); ``pose0`` unwraps the heading onto the planned initial branch."""
+    sensors, ctrl = recording.sensors, recording.ctrl
+    if sim is not None:
+        sensors, ctrl = sensors[:, sim], ctrl[:, sim]
+    end = len(recording.steps) if count is None else count
+    sensors, ctrl = sensors[:end], ctrl[:end]
+    slices = vehicle.sensor_slices()
+
+    def column(name: str) -> np.ndarray:
+        return sensors[:, slices[name]]
+
+    rest_height = np.array([column("left_wheel_pos")[0, 2], column("right_wheel_pos")[0, 2]])
+    heading = np.unwrap(yaw_of(column("axle_quat")))
+    heading += 2.0 * math.pi * round((pose0[2] - heading[0]) / (2.0 * math.pi))
+    forward = np.column_stack([np.cos(heading), np.sin(heading)])
+    linvel = column("axle_linvel")
+    wheel_z = np.column_stack([column("left_wheel_pos")[:, 2], column("right_wheel_pos")[:, 2]])
+    return Trajectory(
+        t=recording.times[:end],
+        pose=np.column_stack([column("axle_pos")[:, :2], heading]),
+        left=column("left_wheel_pos")[:, :2].copy(),
+        right=column("right_wheel_pos")[:, :2].copy(),
+        segment=recording.segment[:end].copy(),
+        com=column("vehicle_com").copy(),
+        v_forward=np.einsum("ij,ij->i", linvel[:, :2], forward),
+        yaw_rate=column("axle_angvel")[:, 2].copy(),
+        wheel_speed=np.column_stack([column("left_wheel_speed"), column("right_wheel_speed")]),
+        wheel_angle=np.column_stack([column("left_wheel_angle"), column("right_wheel_angle")]),
+        ctrl=np.ascontiguousarray(ctrl),
+        normal_force=np.column_stack(
+            [column("left_wheel_touch"), column("right_wheel_touch"), column("caster_touch")]
+        ),
+        lift=wheel_z - rest_height,
+        wheel_radius=vehicle.geometry.wheel_radius,
+        half_width=vehicle.geometry.half_width,
+        timestep=recording.timestep,
+    )
