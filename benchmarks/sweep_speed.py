@@ -41,7 +41,9 @@ def serial(cases: list[sweep.Case]) -> float:
         if case.params not in vehicles:
             vehicles[case.params] = Vehicle.build(case.params)
         try:
-            simulate(case.program(), vehicle=vehicles[case.params], max_wheel_lift=None)
+            simulate(
+                case.program(), vehicle=vehicles[case.params], max_wheel_lift=None, profile="step"
+            )
         except ValueError:
             pass  # a flip stops the run, as it stops that simulation in the batch
     return time.perf_counter() - start

@@ -87,18 +87,19 @@
   </worldbody>
 
   <actuator>
-    <!-- Velocity servos, ctrl in rad/s (wheel speed V / r). kv = 20000 N m s/rad: a steady turn
-         needs wheel torque (centripetal force at the CoM, behind the axle) and a velocity servo
-         gives it through a speed error torque / kv; 20000 keeps the path errors below 0.1%
-         (measured; 200 gave 3.7%). Loop time constant ~0.7 ms, stable with implicitfast.
-         forcerange 150 N m: per-wheel traction
-         150 / 0.35 = 430 N, below the friction limit mu g m (1 - f_c) / 2 ~ 818 N, so the start
-         does not spin the wheels. ctrlrange +-30 rad/s = +-10.5 m/s at r = 0.35 m, twice the
+    <!-- Velocity servos, ctrl in rad/s (wheel speed V / r). The numbers are the ones
+         VehicleParams derives for this vehicle (servo_gain, servo_torque_limit):
+         kv = J_eff / (0.35 dt) = (I_w + m r^2 / 2) / 0.7 ms = 14.0875 / 0.0007 = 20125 N m s/rad:
+         a steady turn needs wheel torque (centripetal force at the CoM, behind the axle) and a
+         velocity servo gives it through a speed error torque / kv; path errors fall as 1/kv
+         (0.04% here, 3.7% at kv = 200). forcerange = 0.5 mu_0 N_w r = 0.5 * 1 * 817.5 N * 0.35 m
+         = 143.0625 N m: half the wheel's traction on a dry floor, so a start at the limit does
+         not spin the wheels. ctrlrange +-30 rad/s = +-10.5 m/s at r = 0.35 m, twice the
          paper's largest speed (5 m/s). -->
-    <velocity name="left_wheel_motor" joint="left_wheel_joint" kv="20000" forcerange="-150 150"
-              ctrlrange="-30 30"/>
-    <velocity name="right_wheel_motor" joint="right_wheel_joint" kv="20000" forcerange="-150 150"
-              ctrlrange="-30 30"/>
+    <velocity name="left_wheel_motor" joint="left_wheel_joint" kv="20125"
+              forcerange="-143.0625 143.0625" ctrlrange="-30 30"/>
+    <velocity name="right_wheel_motor" joint="right_wheel_joint" kv="20125"
+              forcerange="-143.0625 143.0625" ctrlrange="-30 30"/>
   </actuator>
 
   <!-- What twowheel_mj.sim records, computed inside mj_step (one copy of sensordata per sample).

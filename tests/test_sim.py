@@ -14,10 +14,11 @@ import pytest
 from twowheel_mj import analysis
 from twowheel_mj.cli import main
 from twowheel_mj.motion import MotionType, classify
+from twowheel_mj.profiles import profile_program
 from twowheel_mj.programs import bowtie, stadium
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import SimulationError, simulate
-from twowheel_mj.trajectory import CSV_COLUMNS, Trajectory
+from twowheel_mj.trajectory import CSV_COLUMNS, REFERENCE_COLUMNS, Trajectory
 from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 
@@ -122,11 +123,13 @@ def test_identical_inputs_give_bit_identical_trajectories(vehicle):
         np.testing.assert_array_equal(getattr(first, field), getattr(second, field))
 
 
-def test_samples_land_on_segment_ends(vehicle):
+@pytest.mark.parametrize("profile", ["ramp", "step"])
+def test_samples_land_on_segment_ends(vehicle, profile):
     program = stadium()
-    trajectory = simulate(program, vehicle=vehicle, record_every=7)
+    trajectory = simulate(program, vehicle=vehicle, record_every=7, profile=profile)
     ends = trajectory.segment_end_indices(len(program.segments))
-    boundary = np.rint(program.start_times()[1:] / trajectory.timestep) * trajectory.timestep
+    command = profile_program(program, profile=profile, max_accel=vehicle.params.accel_limit)
+    boundary = np.rint(command.segment_ends / trajectory.timestep) * trajectory.timestep
     # each segment's last sample holds the state one physics step before its boundary
     np.testing.assert_allclose(trajectory.t[ends], boundary - trajectory.timestep, atol=1e-9)
     assert trajectory.segment[0] == 0 and np.all(np.diff(trajectory.segment) >= 0)
@@ -139,8 +142,10 @@ def test_recorded_quantities_are_physical(vehicle):
     assert trajectory.normal_force[-1].sum() == pytest.approx(weight, rel=0.01)
     caster_share = trajectory.normal_force[0, 2] / weight
     assert caster_share == pytest.approx(vehicle.geometry.caster_share, abs=0.01)
-    # wheel speeds follow the command V / r at steady state (servo error ~ torque / kv)
-    np.testing.assert_allclose(trajectory.wheel_speed[-1], trajectory.ctrl[-1], rtol=2e-3)
+    # wheel speeds follow the command V / r at steady state (servo error ~ torque / kv): the
+    # last sample of the cruise, before the ramp down
+    end = np.flatnonzero(trajectory.t <= analysis.steady_state(trajectory, 2.0, 1.0).window[1])[-1]
+    np.testing.assert_allclose(trajectory.wheel_speed[end], trajectory.ctrl[end], rtol=2e-3)
     track = np.linalg.norm(trajectory.left - trajectory.right, axis=1)
     np.testing.assert_allclose(track, 2 * vehicle.geometry.half_width, rtol=1e-6)
 
@@ -150,7 +155,7 @@ def test_csv_and_npz_round_trip(vehicle, tmp_path):
     trajectory.to_csv(tmp_path / "run.csv")
     header = (tmp_path / "run.csv").read_text().splitlines()[1]
     assert header.startswith("t,x,y,theta,x_left,y_left,x_right,y_right,segment")
-    assert header.split(",") == list(CSV_COLUMNS)
+    assert header.split(",") == [*CSV_COLUMNS, *REFERENCE_COLUMNS]
     from_csv = Trajectory.from_csv(tmp_path / "run.csv")
     np.testing.assert_array_equal(from_csv.pose, trajectory.pose)  # %.17g is exact
     trajectory.to_npz(tmp_path / "run.npz")
@@ -187,11 +192,16 @@ def test_divergence_is_an_error_with_time_and_segment():
 
 
 def test_tipping_vehicle_is_reported():
-    vehicle = Vehicle.build(VehicleParams(com_height=3.0))
-    # a = V_P^2/R = 3.5^2/1.8 = 6.8 m/s^2 exceeds the tip threshold (1 - f_c) g L / h = 4.5 m/s^2
-    # but not the sliding limit 7.4 m/s^2: the inner wheel lifts before the tyres slide.
+    vehicle = Vehicle.build(VehicleParams(com_height=4.0))
+    # a = V_P^2/R = 3.5^2/1.8 = 6.8 m/s^2 is 1.9x the static tip threshold (1 - f_c) g L / h
+    # = 3.65 m/s^2 (h = 3.6 m for the whole vehicle) but below the sliding limit 7.43 m/s^2: the
+    # inner wheel lifts (measured at 3.33 m/s^2, during the ramp) before the tyres slide. At
+    # chassis h = 3 m the caster holds the ramped run at a 2.0 cm lean. The report names the
+    # measured acceleration beside both limits.
     program = Program((Segment(0.0, 7.0, 6.0),), half_width=1.8)
-    with pytest.raises(SimulationError, match="left the ground"):
+    with pytest.raises(SimulationError, match=r"left wheel left the ground .* at lateral "
+                       r"acceleration 3\.\d+ m/s\^2 \(tips at 3.65, slides at 7.43\): the "
+                       r"vehicle is tipping"):  # fmt: skip
         simulate(program, vehicle=vehicle)
 
 

@@ -43,7 +43,9 @@ def test_batched_trajectories_are_bit_identical_to_simulate(mixed_cases):
     assert len(runs) == len(mixed_cases)
     for run in runs:
         assert run.status == "ok", run.message
-        reference = simulate(run.case.program(), run.case.params, max_wheel_lift=None)
+        reference = simulate(
+            run.case.program(), run.case.params, max_wheel_lift=None, profile="step"
+        )
         for field in TRAJECTORY_FIELDS:
             np.testing.assert_array_equal(
                 getattr(run.trajectory, field), getattr(reference, field), err_msg=field
@@ -57,7 +59,7 @@ def test_sweep_metrics_equal_the_serial_metrics():
     result = sweep.run_sweep(grid, duration=4.0, ramp=1.0)
     for case, row in zip(sweep.expand_grid(grid, duration=4.0, ramp=1.0), result.rows,
                          strict=True):  # fmt: skip
-        reference = simulate(case.program(), case.params, max_wheel_lift=None)
+        reference = simulate(case.program(), case.params, max_wheel_lift=None, profile="step")
         expected = slip.measure(reference, case.v_left, case.v_right, skip=case.skip,
                                 planned_end=case.program().waypoints()[-1])  # fmt: skip
         for name, value in expected.items():
@@ -69,7 +71,7 @@ def test_a_flip_stops_only_that_run_at_the_serial_runners_time():
     cases = [sweep.Case(0.0, 9.0, 3.0, tall), sweep.Case(2.0, 5.0, 3.0, VehicleParams())]
     flipped, fine = sweep.run_cases(cases)
     with pytest.raises(SimulationError) as error:
-        simulate(cases[0].program(), tall, max_wheel_lift=None)
+        simulate(cases[0].program(), tall, max_wheel_lift=None, profile="step")
     assert flipped.status == "flipped"
     assert flipped.fail_time == error.value.time
     assert len(flipped.trajectory) > 1  # the samples up to the stop are kept

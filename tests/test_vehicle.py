@@ -130,11 +130,14 @@ def test_wheel_geom_types_compile(wheel_geom: str) -> None:
 
 
 def test_spec_is_editable() -> None:
-    spec = make_spec(VehicleParams(timestep=0.001, cone="pyramidal"))
+    params = VehicleParams(timestep=0.001, cone="pyramidal")
+    spec = make_spec(params)
     assert spec.option.timestep == 0.001
     assert spec.option.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
     act = spec.actuator("left_wheel_motor")
-    assert act.gainprm[0] == -act.biasprm[2] == VehicleParams().actuator_kv
+    # the derived gain scales with 1/timestep: twice the default vehicle's at half its step
+    assert act.gainprm[0] == -act.biasprm[2] == params.servo_gain
+    assert params.servo_gain == pytest.approx(2 * VehicleParams().servo_gain, rel=1e-12)
 
 
 BAD = [

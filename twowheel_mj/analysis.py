@@ -110,15 +110,24 @@ def steady_state(
 ) -> SteadyState:
     """Measure radius, yaw rate and speed after the start transient.
 
+    The window is the cruise: the samples whose command is the full (V_L, V_R) (a motion
+    profile's ramps are left out), after ``skip``.
+
     Args:
       trajectory: a run of one constant-speed segment.
       v_left, v_right: the commanded wheel speeds (m/s).
-      skip: seconds discarded at the start (default: min(2 s, a third of the run); the paper
-        vehicle reaches 5 m/s from rest in about 1.3 s at its torque limit).
+      skip: the window opens this many seconds after the run's start (default: a transient
+        after the cruise begins, min(2 s, a third of the cruise); the paper vehicle reaches
+        5 m/s from rest in about 1.3 s at its torque limit).
     """
     t = trajectory.t
-    skip = min(2.0, t[-1] / 3.0) if skip is None else skip
-    window = t >= skip
+    command = np.array([v_left, v_right]) / trajectory.wheel_radius
+    cruise = np.all(np.isclose(trajectory.ctrl, command, rtol=1e-9, atol=1e-12), axis=1)
+    if not cruise.any():
+        raise ValueError(f"the run never commands (V_L, V_R) = ({v_left:g}, {v_right:g}) m/s")
+    begin, end = t[cruise][0], t[cruise][-1]
+    skip = begin + min(2.0, (end - begin) / 3.0) if skip is None else skip
+    window = cruise & (t >= skip)
     if window.sum() < 3:
         raise ValueError(f"run too short to measure: {window.sum()} samples after {skip} s")
     length = trajectory.half_width
@@ -143,7 +152,7 @@ def steady_state(
         speed_analytic=float(kinematics.center_speed(v_left, v_right)),
         speed_measured=speed,
         fit=fit,
-        window=(float(t[window][0]), float(t[-1])),
+        window=(float(t[window][0]), float(t[window][-1])),
     )
 
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from twowheel_mj import stepping
 from twowheel_mj._validate import check_int
-from twowheel_mj.grid import Case
+from twowheel_mj.grid import CASE_PROFILE, Case
 from twowheel_mj.sim import RunPlan, plan_run
 from twowheel_mj.stepping import BatchEngine, Schedule, build_trajectory
 from twowheel_mj.trajectory import Trajectory
@@ -146,7 +146,10 @@ def run_cases(
         if case.params not in vehicles:
             vehicles[case.params] = _build(case.params, families)
         try:
-            plans.append(plan_run(case.program(), vehicles[case.params], record_every=record_every))
+            plans.append(
+                plan_run(case.program(), vehicles[case.params], record_every=record_every,
+                         profile=CASE_PROFILE)
+            )  # fmt: skip
         except ValueError as error:
             raise ValueError(f"cases[{i}]: {error}") from None
     recorded = sum((p.total_steps / record_every + p.n_segments + 1)

@@ -23,7 +23,7 @@ from twowheel_mj._validate import finite_number
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.vehicle import VehicleParams
 
-__all__ = ["DEFAULT_DURATION", "DRIVE_AXES", "MAX_CASES", "Case", "expand_grid"]
+__all__ = ["CASE_PROFILE", "DEFAULT_DURATION", "DRIVE_AXES", "MAX_CASES", "Case", "expand_grid"]
 
 DEFAULT_DURATION = 10.0
 """Seconds each sweep run drives (s): 2 s of start transient, then 8 s of steady window."""
@@ -38,6 +38,10 @@ milliseconds, so the start's acceleration is set by the ramp, not by the torque 
 SETTLE_AFTER_RAMP = 1.5
 """Seconds after a ramp before the steady window opens (s): the yaw and sideslip transients of the
 paper vehicle decay within about 1 s of the last step (docs/slip_study.md)."""
+
+CASE_PROFILE = "step"
+"""Motion profile a `Case` runs with: its ramp is its own staircase (`Case.program`), so the
+servos get exactly those segments (the slip study's runs, docs/slip_study.md)."""
 
 DRIVE_AXES = ("v_left", "v_right", "speed", "radius", "heading", "duration", "ramp")
 """Axes that set the program rather than the vehicle."""
@@ -82,7 +86,8 @@ class Case:
             )
 
     def program(self) -> Program:
-        """The program this case drives: the ramp's staircase, then the held speeds."""
+        """The program this case drives: the ramp's staircase, then the held speeds (run it with
+        ``profile=CASE_PROFILE``)."""
         steps = RAMP_STEPS if self.ramp > 0 else 0
         segments = [
             Segment(self.v_left * k / steps, self.v_right * k / steps, self.ramp / steps)

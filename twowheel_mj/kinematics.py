@@ -27,6 +27,7 @@ __all__ = [
     "circle_center",
     "com_acceleration",
     "from_twist",
+    "integrate_pieces",
     "pose_at",
     "to_twist",
     "turning_radius",
@@ -188,6 +189,42 @@ def pose_at(
     theta = theta0 + 2.0 * half_turn
     x, y, theta = np.broadcast_arrays(x, y, theta)
     return np.stack([x, y, theta], axis=-1)
+
+
+def integrate_pieces(
+    pose0: ArrayLike,
+    v_left: ArrayLike,
+    v_right: ArrayLike,
+    half_width: float,
+    durations: ArrayLike,
+) -> np.ndarray:
+    """Poses at the ends of consecutive constant-speed pieces: eqs. (5)-(7) composed exactly.
+
+    Piece k holds (V_L, V_R)[k] for ``durations[k]`` s; each is the exact arc of `pose_at`, and
+    the arcs are chained in closed form (heading by a cumulative sum of omega_k d_k, position by
+    a cumulative sum of each chord rotated to its heading), so a staircase of physics-step
+    commands gets its kinematics with no integration error beyond round-off.
+
+    Args:
+      pose0: initial pose (x0 m, y0 m, theta0 rad).
+      v_left, v_right: wheel speeds of each piece (m/s), shape (K,).
+      half_width: L (m).
+      durations: length of each piece (s), shape (K,), >= 0.
+
+    Returns:
+      Poses at the start and at every piece end, shape (K + 1, 3); theta not wrapped.
+    """
+    x0, y0, theta0 = (float(v) for v in _pose("pose0", pose0))
+    v_left, v_right = _finite("v_left", v_left), _finite("v_right", v_right)
+    d = _finite("durations", durations)
+    speed = np.asarray(center_speed(v_left, v_right))
+    turn = np.asarray(yaw_rate(v_left, v_right, half_width)) * d
+    heading = theta0 + np.concatenate([[0.0], np.cumsum(turn)])
+    chord = speed * d * np.sinc(0.5 * turn / np.pi)
+    mid = heading[:-1] + 0.5 * turn
+    x = x0 + np.concatenate([[0.0], np.cumsum(chord * np.cos(mid))])
+    y = y0 + np.concatenate([[0.0], np.cumsum(chord * np.sin(mid))])
+    return np.column_stack([x, y, heading])
 
 
 def wheel_points(pose: ArrayLike, half_width: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

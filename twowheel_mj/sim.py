@@ -20,6 +20,7 @@ import math
 import mujoco
 import numpy as np
 
+from twowheel_mj.profiles import CommandProfile, profile_program
 from twowheel_mj.segments import Program
 from twowheel_mj.stepping import (
     MAX_WHEEL_LIFT,
@@ -105,6 +106,9 @@ class RunPlan:
       segment: program segment of each piece, shape (K,) int.
       pose0: initial pose of P (x m, y m, theta rad).
       n_segments: segments of the program.
+      profile: the `CommandProfile` the commands sample (None for the plain step schedule).
+      initial_speeds: (V_L, V_R) (m/s) the vehicle moves at when the run starts: (0, 0) at
+        rest, the first segment's at speed.
     """
 
     starts: np.ndarray
@@ -112,6 +116,8 @@ class RunPlan:
     segment: np.ndarray
     pose0: tuple[float, float, float]
     n_segments: int
+    profile: CommandProfile | None = None
+    initial_speeds: tuple[float, float] = (0.0, 0.0)
 
     @property
     def total_steps(self) -> int:
@@ -152,23 +158,51 @@ def check_recording_size(
 
 
 def plan_run(
-    program: Program, vehicle: Vehicle, *, record_every: int = 5, check_half_width: bool = True
+    program: Program,
+    vehicle: Vehicle,
+    *,
+    record_every: int = 5,
+    profile: str = "ramp",
+    transition: str = "stop",
+    start: str = "rest",
+    max_accel: float | None = None,
+    check_half_width: bool = True,
 ) -> RunPlan:
     """Validate ``program`` for ``vehicle`` and turn it into steps and commands.
 
+    Args:
+      program: the plan.
+      vehicle: the vehicle it runs on.
+      record_every: sample period (physics steps).
+      profile, transition, start: the motion profile (`twowheel_mj.profiles`).
+      max_accel: wheel acceleration limit of the ramp profile (m/s^2); default the vehicle's
+        `VehicleParams.accel_limit`.
+      check_half_width: refuse a program planned for another L.
+
     Raises:
-      ValueError: as `check_program`, a bad ``record_every``, or a recording too large.
+      ValueError: as `check_program`, a bad option, or a recording too large.
     """
     check_record_every(record_every)
     check_program(program, vehicle, check_half_width=check_half_width)
-    check_recording_size(
-        program.duration, vehicle, record_every=record_every, n_segments=len(program.segments)
+    if max_accel is None:
+        max_accel = vehicle.params.accel_limit
+    command = profile_program(
+        program, profile=profile, transition=transition, start=start, max_accel=max_accel
     )
-    starts = _schedule(program, float(vehicle.model.opt.timestep))
+    check_recording_size(
+        command.duration, vehicle, record_every=record_every, n_segments=len(program.segments)
+    )
+    timestep = float(vehicle.model.opt.timestep)
     radius = vehicle.geometry.wheel_radius
-    commands = np.array([(s.v_left / radius, s.v_right / radius) for s in program.segments])
     n = len(program.segments)
-    return RunPlan(starts, commands, np.arange(n), program.pose0, n)
+    if profile == "step":  # one piece per segment, boundaries on the nearest step
+        starts = _schedule(program, timestep)
+        commands = np.array([(s.v_left / radius, s.v_right / radius) for s in program.segments])
+        segment = np.arange(n)
+    else:
+        starts, speeds, segment = command.schedule(timestep)
+        commands = speeds / radius
+    return RunPlan(starts, commands, segment, program.pose0, n, command, command.initial_speeds)
 
 
 def settled_data(vehicle: Vehicle, pose0: tuple[float, float, float]) -> mujoco.MjData:
@@ -198,9 +232,18 @@ def simulate(
     vehicle: Vehicle | None = None,
     record_every: int = 5,
     max_wheel_lift: float | None = MAX_WHEEL_LIFT,
+    profile: str = "ramp",
+    transition: str = "stop",
+    start: str = "rest",
+    max_accel: float | None = None,
     check_half_width: bool = True,
 ) -> Trajectory:
     """Drive ``program`` open loop on the MuJoCo vehicle and record what the physics did.
+
+    The segments' speeds reach the servos through a motion profile (`twowheel_mj.profiles`):
+    by default acceleration-limited, ratio-preserving ramps that stop between segments, so P
+    follows the paper's circles from the first centimetre and every segment covers its planned
+    distance and angle. ``trajectory.reference`` is the kinematics of the commands sent.
 
     Args:
       program: the segments, planned for this vehicle's L.
@@ -210,6 +253,10 @@ def simulate(
         the default 2 ms step, 5 is 100 Hz.
       max_wheel_lift: stop with `SimulationError` when a wheel centre rises more than this (m)
         above its resting height; None records lift without stopping.
+      profile: ``"ramp"`` (default) or ``"step"`` (the paper's jumps, torque-limited starts).
+      transition: ``"stop"`` (default) or ``"blend"`` between segments.
+      start: ``"rest"`` (default) or ``"at-speed"`` (in the first segment's steady motion).
+      max_accel: wheel acceleration limit (m/s^2); default the vehicle's ``accel_limit``.
       check_half_width: refuse a program planned for another L.
 
     Returns:
@@ -221,7 +268,10 @@ def simulate(
         wheel during the run, with the time and segment.
     """
     vehicle = _vehicle(params, vehicle)
-    plan = plan_run(program, vehicle, record_every=record_every, check_half_width=check_half_width)
+    plan = plan_run(
+        program, vehicle, record_every=record_every, profile=profile, transition=transition,
+        start=start, max_accel=max_accel, check_half_width=check_half_width,
+    )  # fmt: skip
     return run_plan(plan, vehicle, record_every=record_every, max_wheel_lift=max_wheel_lift)
 
 
@@ -235,6 +285,8 @@ def run_plan(
     """Settle ``vehicle`` at ``plan.pose0`` and drive the plan's schedule (see `simulate`)."""
     engine = SingleEngine(vehicle, max_wheel_lift=max_wheel_lift)
     engine.settle(plan.pose0)
+    if any(plan.initial_speeds):
+        engine.set_motion(*plan.initial_speeds)
     recording = run(engine, plan.schedule(), record_every=record_every)
     return build_trajectory(vehicle, recording, plan.pose0)
 

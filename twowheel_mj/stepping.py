@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
+from twowheel_mj import kinematics
 from twowheel_mj.trajectory import Trajectory
 from twowheel_mj.vehicle import Vehicle, place, upright_of, yaw_of
 
@@ -47,6 +48,7 @@ __all__ = [
     "SimulationError",
     "SingleEngine",
     "build_trajectory",
+    "command_kinematics",
     "raise_on_warning",
     "run",
 ]
@@ -66,6 +68,10 @@ the check (the slip sweeps record lift instead)."""
 
 MIN_UPRIGHT = math.cos(math.radians(45.0))
 """A chassis whose up axis tilts more than 45 deg from vertical has flipped over."""
+
+TURN_FAULT_SHARE = 0.5
+"""A wheel lift at a lateral acceleration below this share of the static tip and slide limits
+is reported as a bounce (servo, step command), not as the turn's doing."""
 
 CHECK_BLOCK = 50
 """Samples between fault checks of a single run (0.5 s at the defaults): checking every sample
@@ -256,9 +262,15 @@ class _LiftCheck:
             )
         slices = vehicle.sensor_slices()
         self.quat = slices["axle_quat"]
+        self.linvel = slices["axle_linvel"]
+        self.yaw_rate = slices["axle_angvel"].start + 2
         self.lift_index = [slices["left_wheel_pos"].start + 2, slices["right_wheel_pos"].start + 2]
         self.max_wheel_lift = max_wheel_lift
         self.rest_height: np.ndarray | None = None
+        g = vehicle.geometry
+        self.slide_limit = g.lateral_accel_limit
+        # Static roll over the outer wheel: the inner wheel unloads at a = g (1 - f_c) L / h.
+        self.tip_limit = g.gravity * (1.0 - g.caster_share) * g.half_width / g.com_height
 
     def first_fault(self, rows: np.ndarray) -> tuple[int, str] | None:
         """(row index, message) of the first flipped or lifted row among ``rows`` (k, nsd)."""
@@ -278,13 +290,27 @@ class _LiftCheck:
             )
         high, low = (0, 1) if lift[i, 0] > lift[i, 1] else (1, 0)
         side, other = ("left", "right") if high == 0 else ("right", "left")
-        # A lifted wheel is a roll (tipping) or the hop of wheels sliding sideways (measured up
-        # to 1.8 cm, docs/slip_study.md); one sample cannot tell them apart, so say both.
+        # A lifted wheel is a roll (tipping), the hop of wheels sliding sideways (measured up
+        # to 1.8 cm, docs/slip_study.md), or an over-stiff servo bouncing a light vehicle; the
+        # measured lateral acceleration beside both limits says which.
+        accel = float(np.linalg.norm(rows[i, self.linvel][:2]) * abs(rows[i, self.yaw_rate]))
+        # The static limits ignore roll inertia and the caster (a ramped turn lifted a wheel at
+        # 0.91 of the tip limit); only far below both is the turn ruled out.
+        if accel >= TURN_FAULT_SHARE * min(self.tip_limit, self.slide_limit):
+            cause = (
+                "the vehicle is tipping, or hopping as it slides; lower the lateral "
+                "acceleration or com_height"
+            )
+        else:
+            cause = (
+                "far below both limits, so not the turn: the wheels bounce (a servo too "
+                "stiff for this vehicle, or a step command); lower actuator_kv or max_accel"
+            )
         return i, (
             f"the {side} wheel left the ground ({lift[i, high] * 1000:.1f} mm above rest, the "
-            f"{other} {lift[i, low] * 1000:.1f} mm; limit {self.max_wheel_lift * 1000:g} mm): "
-            "the vehicle is tipping, or hopping as it slides; lower the lateral acceleration "
-            "or com_height"
+            f"{other} {lift[i, low] * 1000:.1f} mm; limit {self.max_wheel_lift * 1000:g} mm) "
+            f"at lateral acceleration {accel:.3g} m/s^2 (tips at {self.tip_limit:.3g}, slides "
+            f"at {self.slide_limit:.3g}): {cause}"
         )
 
 
@@ -320,6 +346,28 @@ class SingleEngine:
         data.time = 0.0
         mujoco.mj_forward(model, data)
         self._faults.rest_height = self.sensordata[self._faults.lift_index].copy()
+
+    def set_motion(self, v_left: float, v_right: float) -> None:
+        """Put the settled vehicle in the steady motion of wheel speeds (V_L, V_R) (m/s).
+
+        P moves at V_P along its heading and the chassis yaws at omega (eqs. 5-7); each wheel
+        spins at V / r about its axle; the servos are commanded the same, so they hold it. The
+        contacts keep their settled depth; the caster is frictionless, so it needs no spin.
+        """
+        model, data, index = self.model, self.data, self.vehicle.index
+        geometry = self.vehicle.geometry
+        speed = float(kinematics.center_speed(v_left, v_right))
+        rate = float(kinematics.yaw_rate(v_left, v_right, geometry.half_width))
+        heading = float(yaw_of(data.qpos[index.root_qpos_adr + 3 : index.root_qpos_adr + 7]))
+        # Free joint: linear velocity of the body origin (the axle midpoint P, world frame),
+        # then angular velocity in the body frame (level: a pure yaw rate).
+        root = index.root_qvel_adr
+        data.qvel[root : root + 6] = (speed * math.cos(heading), speed * math.sin(heading), 0.0,
+                                      0.0, 0.0, rate)  # fmt: skip
+        data.qvel[index.left_wheel_qvel_adr] = v_left / geometry.wheel_radius
+        data.qvel[index.right_wheel_qvel_adr] = v_right / geometry.wheel_radius
+        self.set_ctrl(np.array([v_left, v_right]) / geometry.wheel_radius)
+        mujoco.mj_forward(model, data)
 
     def set_ctrl(self, ctrl: np.ndarray) -> None:
         self.data.ctrl[self._motors] = ctrl
@@ -461,6 +509,9 @@ class Recording:
       ctrl: commands in effect up to each sample (rad/s), shape (N, 2) or (N, nsim, 2).
       segment: segment that ran up to each sample, shape (N,) int.
       timestep: physics timestep (s).
+      command_steps: first step of each command sent, shape (P,) int, increasing from 0.
+      commands: each command sent (rad/s), shape (P, 2) or (P, nsim, 2); the last one runs to
+        the final sample.
     """
 
     steps: np.ndarray
@@ -468,6 +519,8 @@ class Recording:
     ctrl: np.ndarray
     segment: np.ndarray
     timestep: float
+    command_steps: np.ndarray
+    commands: np.ndarray
 
     @property
     def times(self) -> np.ndarray:
@@ -548,12 +601,15 @@ def run(engine, source: CommandSource, *, record_every: int) -> Recording:
     sample_steps = np.array(steps, dtype=np.int64)
     # The command (and segment) in effect up to a sample is the last one set before its step.
     piece = _piece_of(change_steps, sample_steps)
+    commands = np.array(change_ctrl, dtype=float)
     return Recording(
         steps=sample_steps,
         sensors=rows.array(),
-        ctrl=np.array(change_ctrl, dtype=float)[piece],
+        ctrl=commands[piece],
         segment=np.array(change_segment, dtype=np.int64)[piece],
         timestep=dt,
+        command_steps=np.array(change_steps, dtype=np.int64),
+        commands=commands,
     )
 
 
@@ -582,9 +638,9 @@ def build_trajectory(
 ) -> Trajectory:
     """A `Trajectory` from ``recording`` (of simulation ``sim`` of a batch, its first
     ``count`` samples); ``pose0`` unwraps the heading onto the planned initial branch."""
-    sensors, ctrl = recording.sensors, recording.ctrl
+    sensors, ctrl, commands = recording.sensors, recording.ctrl, recording.commands
     if sim is not None:
-        sensors, ctrl = sensors[:, sim], ctrl[:, sim]
+        sensors, ctrl, commands = sensors[:, sim], ctrl[:, sim], commands[:, sim]
     end = len(recording.steps) if count is None else count
     sensors, ctrl = sensors[:end], ctrl[:end]
     slices = vehicle.sensor_slices()
@@ -617,4 +673,41 @@ def build_trajectory(
         wheel_radius=vehicle.geometry.wheel_radius,
         half_width=vehicle.geometry.half_width,
         timestep=recording.timestep,
+        reference=command_kinematics(
+            recording.command_steps,
+            commands * vehicle.geometry.wheel_radius,
+            np.maximum(recording.steps[:end] - 1, 0),
+            pose0,
+            half_width=vehicle.geometry.half_width,
+            timestep=recording.timestep,
+        ),  # fmt: skip
     )
+
+
+def command_kinematics(
+    command_steps: np.ndarray,
+    speeds: np.ndarray,
+    at_steps: np.ndarray,
+    pose0: tuple[float, float, float],
+    *,
+    half_width: float,
+    timestep: float,
+) -> np.ndarray:
+    """Where P would be after ``at_steps`` physics steps of the commands sent, rolling without
+    slip (eqs. 5-7 composed exactly, `kinematics.integrate_pieces`), shape (len(at_steps), 3).
+
+    Args:
+      command_steps: first step of each command, shape (P,), increasing from 0.
+      speeds: its wheel speeds (V_L, V_R) (m/s), shape (P, 2).
+      at_steps: physics steps after which to give the pose, shape (N,).
+      pose0: pose at step 0 (x m, y m, theta rad).
+      half_width: L (m).
+      timestep: physics timestep (s).
+    """
+    durations = np.diff(command_steps) * timestep
+    starts = kinematics.integrate_pieces(
+        pose0, speeds[:-1, 0], speeds[:-1, 1], half_width, durations
+    )
+    piece = np.searchsorted(command_steps, at_steps, side="right") - 1
+    since = (at_steps - command_steps[piece]) * timestep
+    return kinematics.pose_at(starts[piece], speeds[piece, 0], speeds[piece, 1], half_width, since)

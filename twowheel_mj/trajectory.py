@@ -12,7 +12,7 @@ import numpy as np
 
 from twowheel_mj.segments import PoseColumns
 
-__all__ = ["CSV_COLUMNS", "ODOMETRY_COLUMNS", "Trajectory", "atomic_write"]
+__all__ = ["CSV_COLUMNS", "ODOMETRY_COLUMNS", "REFERENCE_COLUMNS", "Trajectory", "atomic_write"]
 
 # First columns fixed by the CSV contract; the rest follow in this order.
 CSV_COLUMNS = (
@@ -24,6 +24,9 @@ CSV_COLUMNS = (
 )  # fmt: skip
 ODOMETRY_COLUMNS = ("x_odom", "y_odom", "theta_odom")
 """Appended after `CSV_COLUMNS` when the trajectory carries odometry."""
+REFERENCE_COLUMNS = ("x_ref", "y_ref", "theta_ref")
+"""Appended last when the trajectory carries the kinematics of its commands."""
+_OPTIONAL = {"odometry": ODOMETRY_COLUMNS, "reference": REFERENCE_COLUMNS}
 
 _ARRAY_FIELDS = (
     "t", "pose", "left", "right", "segment", "com", "v_forward", "yaw_rate", "wheel_speed",
@@ -59,6 +62,9 @@ class Trajectory(PoseColumns):
       odometry: the robot's own dead-reckoned pose of P (x m, y m, theta rad), shape (N, 3),
         beside the ground truth ``pose``; None when the run kept no odometry
         (`twowheel_mj.odometry`, `twowheel_mj.closed_loop`).
+      reference: the kinematics of the commands actually sent (eqs. 5-7 composed exactly over
+        the per-step command staircase, `twowheel_mj.kinematics.integrate_pieces`): where P
+        would be (x m, y m, theta rad) rolling without slip, shape (N, 3); None if not known.
     """
 
     t: np.ndarray
@@ -78,6 +84,7 @@ class Trajectory(PoseColumns):
     half_width: float
     timestep: float
     odometry: np.ndarray | None = None
+    reference: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t)
@@ -97,7 +104,7 @@ class Trajectory(PoseColumns):
         return ends
 
     def _table(self) -> np.ndarray:
-        extra = [] if self.odometry is None else [self.odometry]
+        extra = [getattr(self, name) for name in _OPTIONAL if getattr(self, name) is not None]
         return np.column_stack([
             self.t, self.pose, self.left, self.right, self.segment, self.com, self.v_forward,
             self.yaw_rate, self.wheel_speed, self.wheel_angle, self.ctrl, self.normal_force,
@@ -105,9 +112,11 @@ class Trajectory(PoseColumns):
         ])  # fmt: skip
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the samples as CSV (columns `CSV_COLUMNS`, then `ODOMETRY_COLUMNS` if any;
-        metadata in ``#`` comment lines)."""
-        columns = CSV_COLUMNS + (() if self.odometry is None else ODOMETRY_COLUMNS)
+        """Write the samples as CSV (columns `CSV_COLUMNS`, then `ODOMETRY_COLUMNS` and
+        `REFERENCE_COLUMNS` where present; metadata in ``#`` comment lines)."""
+        columns = CSV_COLUMNS + sum(
+            (cols for name, cols in _OPTIONAL.items() if getattr(self, name) is not None), ()
+        )
         buffer = io.StringIO()
         buffer.write(
             f"# wheel_radius={self.wheel_radius!r} half_width={self.half_width!r} "
@@ -121,8 +130,9 @@ class Trajectory(PoseColumns):
         """Write every field to an ``.npz`` file (no pickled objects)."""
         buffer = io.BytesIO()
         arrays = {name: getattr(self, name) for name in _ARRAY_FIELDS}
-        if self.odometry is not None:
-            arrays["odometry"] = self.odometry
+        for name in _OPTIONAL:
+            if getattr(self, name) is not None:
+                arrays[name] = getattr(self, name)
         meta = np.array([self.wheel_radius, self.half_width, self.timestep])
         np.savez(buffer, meta=meta, **arrays)
         atomic_write(path, buffer.getvalue())
@@ -137,11 +147,9 @@ class Trajectory(PoseColumns):
             if missing:
                 raise ValueError(f"{str(path)!r} is not a twowheel-mj trajectory: no {missing}")
             arrays = {name: data[name] for name in _ARRAY_FIELDS}
-            odometry = data["odometry"] if "odometry" in data else None
+            optional = {name: data[name] if name in data else None for name in _OPTIONAL}
             radius, width, step = (float(v) for v in data["meta"])
-        return cls(
-            **arrays, wheel_radius=radius, half_width=width, timestep=step, odometry=odometry
-        )
+        return cls(**arrays, wheel_radius=radius, half_width=width, timestep=step, **optional)
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Trajectory:
@@ -156,9 +164,11 @@ class Trajectory(PoseColumns):
             raise ValueError(f"{str(file)!r} is not a twowheel-mj trajectory CSV")
         meta = dict(item.split("=") for item in meta_line[1:].split())
         table = np.loadtxt(file, delimiter=",", skiprows=2, ndmin=2)
-        has_odometry = header[len(CSV_COLUMNS) :] == list(ODOMETRY_COLUMNS)
-        names = CSV_COLUMNS + (ODOMETRY_COLUMNS if has_odometry else ())
-        column = {name: table[:, i] for i, name in enumerate(names)}
+        extra = header[len(CSV_COLUMNS) :]
+        present = {name: cols for name, cols in _OPTIONAL.items() if set(cols) <= set(extra)}
+        if len(extra) != sum(len(cols) for cols in present.values()):
+            raise ValueError(f"{str(file)!r} has unknown columns {extra}")
+        column = {name: table[:, i] for i, name in enumerate(header)}
 
         def stack(*names: str) -> np.ndarray:
             return np.column_stack([column[name] for name in names])
@@ -180,7 +190,7 @@ class Trajectory(PoseColumns):
             wheel_radius=float(meta["wheel_radius"]),
             half_width=float(meta["half_width"]),
             timestep=float(meta["timestep"]),
-            odometry=stack(*ODOMETRY_COLUMNS) if has_odometry else None,
+            **{name: stack(*cols) if name in present else None for name, cols in _OPTIONAL.items()},
         )
 
 

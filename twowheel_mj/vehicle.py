@@ -14,6 +14,8 @@ the reasons are in the field docs below and the measurements behind the contact 
 from __future__ import annotations
 
 import dataclasses
+import difflib
+import json
 import math
 from typing import Literal
 
@@ -46,6 +48,21 @@ __all__ = [
     "upright_of",
     "yaw_of",
 ]
+
+GRAVITY = 9.81
+"""Magnitude of gravity in ``models/scene.xml`` (m/s^2), for the derived servo numbers."""
+
+SERVO_STEPS = 0.35
+"""Derived speed-loop time constant J_eff / kv in physics timesteps (see `servo_gain`)."""
+
+TRACTION_SHARE = 0.5
+"""Derived torque limit as a share of the wheel's static traction torque mu_0 N_w r."""
+
+DESIGN_FRICTION = 1.0
+"""mu_0, the friction a derived motor is sized for: rubber on a dry floor."""
+
+ACCEL_SHARE = 0.5
+"""Derived acceleration limit as a share of what torque and friction allow (`accel_limit`)."""
 
 # Names in models/twowheel.xml and models/scene.xml, kept in one place.
 CHASSIS_BODY = "chassis"
@@ -153,13 +170,17 @@ class VehicleParams:
             35% slower, 1 slightly worse (docs/contact_model.md).
         wheel_geom: Wheel collision shape. ``"sphere"``: a single contact under the axle. A
             cylinder touches a plane at both rim edges and scrubs when turning.
-        actuator_kv: Velocity-servo gain (N m s/rad). 20000: a steady turn needs wheel torque
-            (the centripetal force acts at the centre of mass, behind the axle), and a velocity
-            servo gives it only through a speed error torque / kv; the path errors fall as 1/kv
-            (kv = 200 gave 3.7% yaw-rate error, 20000 gives 0.04%). Speed-loop time constant
-            (I_wheel + m r^2 / 2) / kv = 0.7 ms (m the whole 220 kg): needs an implicit integrator.
-        torque_limit: Motor torque limit (N m). 150: traction 430 N per wheel, below the friction
-            limit, so the start does not spin the wheels.
+        actuator_kv: Velocity-servo gain (N m s/rad). None (default): derived, see `servo_gain`.
+            A steady turn needs wheel torque (the centripetal force acts at the centre of mass,
+            behind the axle), and a velocity servo gives it only through a speed error
+            torque / kv: the path errors fall as 1/kv (kv = 200 gave 3.7% yaw-rate error on the
+            paper vehicle, 2e4 gives 0.04%). Too stiff a servo for a light vehicle makes it hop.
+        torque_limit: Motor torque limit (N m). None (default): derived, see
+            `servo_torque_limit`: half of what the wheel's traction can pass, so a start at the
+            limit does not spin the wheels.
+        max_accel: Default acceleration limit of each wheel's contact point (m/s^2) for the
+            ramp motion profile (`twowheel_mj.profiles`). None (default): derived, see
+            `accel_limit`.
         max_wheel_speed: Control limit (rad/s). 30: 10.5 m/s at r = 0.35 m, twice the paper's
             largest wheel speed.
         timestep: Simulation timestep (s). 0.002: the MuJoCo default; contact time constant
@@ -190,8 +211,9 @@ class VehicleParams:
     cone: Cone = "elliptic"
     impratio: float = 10.0
     wheel_geom: WheelGeom = "sphere"
-    actuator_kv: float = 20000.0
-    torque_limit: float = 150.0
+    actuator_kv: float | None = None
+    torque_limit: float | None = None
+    max_accel: float | None = None
     max_wheel_speed: float = 30.0
     timestep: float = 0.002
     integrator: Integrator = "implicitfast"
@@ -252,8 +274,10 @@ class VehicleParams:
             "a finite number >= 1",
         )
         _choice("wheel_geom", self.wheel_geom, _WHEEL_GEOMS)
-        _positive("actuator_kv", self.actuator_kv, "N m s/rad")
-        _positive("torque_limit", self.torque_limit, "N m")
+        for name, unit in (("actuator_kv", "N m s/rad"), ("torque_limit", "N m"),
+                           ("max_accel", "m/s^2")):  # fmt: skip
+            if getattr(self, name) is not None:
+                _positive(name, getattr(self, name), unit)
         _positive("max_wheel_speed", self.max_wheel_speed, "rad/s")
         _require(
             _is_number(self.timestep) and _MIN_TIMESTEP <= self.timestep <= _MAX_TIMESTEP,
@@ -265,7 +289,7 @@ class VehicleParams:
         spin_inertia = self.wheel_mass * self.wheel_radius**2 / 2
         _require(
             self.integrator.startswith("implicit")
-            or self.actuator_kv * self.timestep < spin_inertia,
+            or self.servo_gain * self.timestep < spin_inertia,
             "integrator",
             self.integrator,
             f"'implicitfast' or 'implicit' when actuator_kv * timestep >= wheel spin inertia "
@@ -341,6 +365,109 @@ class VehicleParams:
     def total_mass(self) -> float:
         """Chassis plus both wheels (kg)."""
         return self.chassis_mass + 2 * self.wheel_mass
+
+    @property
+    def wheel_spin_inertia(self) -> float:
+        """I_w: a wheel's moment of inertia about its axle, a solid disc (kg m^2)."""
+        return self.wheel_mass * self.wheel_radius**2 / 2
+
+    @property
+    def wheel_load(self) -> float:
+        """N_w: static normal force on each driven wheel, m g (1 - f_c) / 2 (N)."""
+        return self.total_mass * GRAVITY * (1.0 - self.caster_weight_share) / 2
+
+    @property
+    def yaw_inertia(self) -> float:
+        """I_P: moment of inertia of the whole vehicle about the vertical axis through P (kg m^2):
+        the chassis plate (parallel axis to its centre of mass) and both wheels at +-L."""
+        _, size = _chassis_plate(self)
+        plate = _box_inertia(self.chassis_mass, size)[2]
+        wheel_transverse = self.wheel_mass * (3 * self.wheel_radius**2 + self.wheel_width**2) / 12
+        return (plate + self.chassis_mass * self.com_offset**2
+                + 2 * (self.wheel_mass * self.half_width**2 + wheel_transverse))  # fmt: skip
+
+    @property
+    def servo_gain(self) -> float:
+        """kv (N m s/rad): ``actuator_kv``, or derived as J_eff / (SERVO_STEPS * timestep).
+
+        J_eff = I_w + m r^2 / 2 is the inertia a wheel's servo drives on the ground (its own spin
+        and half the vehicle's mass at radius r), and J_eff / kv is the speed loop's time
+        constant. SERVO_STEPS = 0.35: the paper vehicle's loop (0.7 ms at the 2 ms step, measured
+        to hold path errors to 0.04%, docs/contact_model.md) for every vehicle: the error of
+        the servo's compliance, r^2 d m V_P / (2 L^2 kv), then scales with the timestep alone.
+        """
+        if self.actuator_kv is not None:
+            return float(self.actuator_kv)
+        inertia = self.wheel_spin_inertia + self.total_mass * self.wheel_radius**2 / 2
+        return inertia / SERVO_STEPS / self.timestep
+
+    @property
+    def servo_torque_limit(self) -> float:
+        """Torque limit (N m): ``torque_limit``, or TRACTION_SHARE mu_0 N_w r: half of the torque
+        the wheel's traction passes on a dry floor (mu_0 = DESIGN_FRICTION), so a start at the
+        limit does not spin it. The motor is sized for the vehicle, not for the floor: a
+        friction sweep keeps it."""
+        if self.torque_limit is not None:
+            return float(self.torque_limit)
+        return TRACTION_SHARE * DESIGN_FRICTION * self.wheel_load * self.wheel_radius
+
+    @property
+    def accel_limit(self) -> float:
+        """Acceleration limit of each wheel's contact point (m/s^2): ``max_accel``, or derived.
+
+        Derived as ACCEL_SHARE (0.5) of the smallest of: what the torque limit gives in a
+        straight start (torque / (r (m/2 + I_w / r^2))), in a spin start (torque /
+        (r (I_P / (2 L^2) + I_w / r^2)), the wheels pushing the yaw inertia about P), and what
+        friction holds, mu g (1 - f_c). The half leaves the servo room to hold the ratio of the
+        wheel speeds (the turn needs torque too) so it never saturates.
+        """
+        if self.max_accel is not None:
+            return float(self.max_accel)
+        r, torque = self.wheel_radius, self.servo_torque_limit
+        spin_mass = self.wheel_spin_inertia / r**2
+        straight = torque / (r * (self.total_mass / 2 + spin_mass))
+        spin = torque / (r * (self.yaw_inertia / (2 * self.half_width**2) + spin_mass))
+        grip = self.friction * GRAVITY * (1.0 - self.caster_weight_share)
+        return ACCEL_SHARE * min(straight, spin, grip)
+
+    @classmethod
+    def from_dict(cls, data: object) -> VehicleParams:
+        """A vehicle from a mapping of any subset of the fields (the rest default, the derived
+        ones derived); lists become tuples (``solref``, ``solimp``).
+
+        Raises:
+            ValueError: not a mapping, an unknown field (named, with the closest match), or a
+                value the field refuses.
+        """
+        if not isinstance(data, dict):
+            raise ValueError(
+                f"a vehicle must be a JSON object of fields, got {type(data).__name__}"
+            )
+        names = [f.name for f in dataclasses.fields(cls)]
+        for key in data:
+            if key not in names:
+                close = difflib.get_close_matches(str(key), names, n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                raise ValueError(f"unknown vehicle field {key!r}{hint}")
+        values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**values)
+
+    @classmethod
+    def from_json(cls, path: str) -> VehicleParams:
+        """`from_dict` of a JSON file (an object of `VehicleParams` fields).
+
+        Raises:
+            ValueError: the file cannot be read or parsed, or `from_dict` refuses it.
+        """
+        try:
+            with open(path, encoding="utf-8") as file:
+                data = json.load(file)
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise ValueError(f"cannot read vehicle file {path}: {error}") from None
+        try:
+            return cls.from_dict(data)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"vehicle file {path}: {error}") from None
 
     @property
     def caster_weight_share(self) -> float:
@@ -448,9 +575,10 @@ def make_spec(params: VehicleParams | None = None) -> mujoco.MjSpec:
     for name in (LEFT_MOTOR, RIGHT_MOTOR):
         act = spec.actuator(name)
         # A velocity servo: force = kv * ctrl - kv * qvel (gainprm[0] = kv, biasprm[2] = -kv).
-        act.gainprm[0] = p.actuator_kv
-        act.biasprm[2] = -p.actuator_kv
-        act.forcerange = [-p.torque_limit, p.torque_limit]
+        kv, torque = p.servo_gain, p.servo_torque_limit
+        act.gainprm[0] = kv
+        act.biasprm[2] = -kv
+        act.forcerange = [-torque, torque]
         act.ctrlrange = [-p.max_wheel_speed, p.max_wheel_speed]
     return spec
 
