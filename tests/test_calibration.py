@@ -117,6 +117,16 @@ def test_square_program_turns_the_right_way() -> None:
         calibration.square_program("left", half_width=L)
 
 
+@pytest.mark.parametrize(("options", "match"), [
+    ({"track_belief": 0.0}, "track_belief"),
+    ({"track_belief": math.nan}, "track_belief"),
+    ({"side": -4.0}, "side"),
+])  # fmt: skip
+def test_calibrate_refuses_bad_options_before_driving(planted, options, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        calibration.calibrate(planted[0], **options)
+
+
 def test_calibrate_cli(capsys) -> None:
     assert main(["calibrate", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)

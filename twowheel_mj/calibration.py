@@ -49,13 +49,16 @@ from twowheel_mj.closed_loop import simulate_closed_loop
 from twowheel_mj.odometry import OdometryParams
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.trajectory import Trajectory
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.vehicle import Geometry, Vehicle
 
 __all__ = [
+    "TRACK_BELIEF",
     "UMBMARK_SIDE",
+    "CalibrationReport",
     "UMBmarkCorrection",
     "UMBmarkResult",
     "apply_correction",
+    "calibrate",
     "fit_odometry",
     "run_umbmark",
     "square_program",
@@ -64,6 +67,9 @@ __all__ = [
 
 UMBMARK_SIDE = 4.0
 """Side of the UMBmark square (m), as Borenstein & Feng."""
+
+TRACK_BELIEF = 0.97
+"""Default believed L / true L of `calibrate`: a 3% wheelbase error for UMBmark's type A."""
 
 MAX_SIDE = 100.0
 """Largest square side accepted (m): 25x Borenstein & Feng's; a 100 m lap at 1 m/s is 400 s."""
@@ -336,4 +342,85 @@ def fit_odometry(trajectories: Sequence[Trajectory], odometry: OdometryParams) -
         left_wheel_radius=float(r_left),
         right_wheel_radius=float(r_right),
         half_width=1.0 / inverse_width,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class CalibrationReport:
+    """Both calibrations of one vehicle, each judged by re-running UMBmark with its result.
+
+    Attributes:
+      geometry: the vehicle as built (its possibly unequal wheel radii, its true L).
+      believed: the robot's odometry before calibration: nominal radii, L scaled by the belief.
+      before: UMBmark driven with ``believed``.
+      correction: Borenstein & Feng's correction from ``before``'s centroids.
+      after_umbmark: UMBmark driven with ``believed`` corrected by ``correction``.
+      fitted: the least-squares fit over ``before``'s runs (`fit_odometry`).
+      after_fit: UMBmark driven with ``fitted``.
+    """
+
+    geometry: Geometry
+    believed: OdometryParams
+    before: UMBmarkResult
+    correction: UMBmarkCorrection
+    after_umbmark: UMBmarkResult
+    fitted: OdometryParams
+    after_fit: UMBmarkResult
+
+    @property
+    def planted_e_d(self) -> float:
+        """The true wheel diameter ratio D_R / D_L, for comparison with ``correction.e_d``."""
+        return self.geometry.right_wheel_radius / self.geometry.left_wheel_radius
+
+    @property
+    def planted_e_b(self) -> float:
+        """The true wheelbase over the believed one, for comparison with ``correction.e_b``."""
+        return self.geometry.half_width / self.believed.half_width
+
+    @property
+    def ros_multipliers(self) -> dict[str, float]:
+        """``fitted`` as ROS ``diff_drive_controller`` multipliers of the nominal radius and L."""
+        return self.fitted.ros_multipliers(self.geometry.wheel_radius, self.geometry.half_width)
+
+
+def calibrate(
+    vehicle: Vehicle, *, track_belief: float = TRACK_BELIEF, side: float = UMBMARK_SIDE
+) -> CalibrationReport:
+    """UMBmark, its correction, the least-squares fit, and UMBmark again with each result.
+
+    The robot believes its wheels are nominal and its half width is ``track_belief`` times the
+    true one, so a mis-built ``vehicle`` (unequal wheel radii) gives UMBmark both of its error
+    types to find. Five square runs in all (both directions each time).
+
+    Args:
+      vehicle: the real vehicle, e.g. built with unequal ``left_wheel_radius_scale`` and
+        ``right_wheel_radius_scale``.
+      track_belief: believed L / true L (> 0).
+      side: UMBmark square side (m).
+
+    Returns:
+      A `CalibrationReport`.
+
+    Raises:
+      ValueError: a bad ``track_belief`` or ``side``, or UMBmark errors too large to correct.
+    """
+    belief = finite_number("track_belief", track_belief, "", minimum=0.0, strict=True)
+    side = _side(side)
+    geometry = vehicle.geometry
+    believed = OdometryParams.nominal(geometry.wheel_radius, geometry.half_width * belief)
+    before = run_umbmark(vehicle, believed, side=side)
+    correction = umbmark_correction(
+        before.centroid_cw, before.centroid_ccw, side=before.side, half_width=believed.half_width
+    )
+    after_umbmark = run_umbmark(vehicle, apply_correction(believed, correction), side=side)
+    fitted = fit_odometry(before.trajectories, believed)
+    after_fit = run_umbmark(vehicle, fitted, side=side)
+    return CalibrationReport(
+        geometry=geometry,
+        believed=believed,
+        before=before,
+        correction=correction,
+        after_umbmark=after_umbmark,
+        fitted=fitted,
+        after_fit=after_fit,
     )

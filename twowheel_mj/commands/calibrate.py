@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
+from twowheel_mj._validate import finite_number
 from twowheel_mj.commands._common import add_vehicle_options, dumps, vehicle_params
+
+if TYPE_CHECKING:  # calibration imports mujoco: not at CLI start
+    from twowheel_mj.calibration import CalibrationReport
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -33,40 +38,36 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from twowheel_mj import calibration
-    from twowheel_mj._validate import finite_number
-    from twowheel_mj.odometry import OdometryParams
+    from twowheel_mj.calibration import calibrate
     from twowheel_mj.vehicle import Vehicle
 
-    belief = finite_number("--track-belief", args.track_belief, "", minimum=0.0, strict=True)
     params = dataclasses.replace(
         vehicle_params(args),
         left_wheel_radius_scale=args.left_scale,
         right_wheel_radius_scale=args.right_scale,
     )
-    vehicle = Vehicle.build(params)
-    g = vehicle.geometry
-    believed = OdometryParams.nominal(g.wheel_radius, g.half_width * belief)
-    before = calibration.run_umbmark(vehicle, believed, side=args.side)
-    correction = calibration.umbmark_correction(
-        before.centroid_cw, before.centroid_ccw, side=before.side, half_width=believed.half_width
+    report = calibrate(
+        Vehicle.build(params),
+        track_belief=finite_number("--track-belief", args.track_belief, "", minimum=0, strict=True),
+        side=args.side,
     )
-    after_umbmark = calibration.run_umbmark(
-        vehicle, calibration.apply_correction(believed, correction), side=args.side
-    )
-    fitted = calibration.fit_odometry(before.trajectories, believed)
-    after_fit = calibration.run_umbmark(vehicle, fitted, side=args.side)
-    planted_e_d = g.right_wheel_radius / g.left_wheel_radius
-    planted_e_b = g.half_width / believed.half_width
-    multipliers = fitted.ros_multipliers(g.wheel_radius, g.half_width)
-    result = {
+    if args.json:
+        print(dumps(_summary(report)))
+    else:
+        _print(report)
+    return 0
+
+
+def _summary(report: CalibrationReport) -> dict:
+    g, before, correction, fitted = report.geometry, report.before, report.correction, report.fitted
+    return {
         "planted": {
             "left_wheel_radius": g.left_wheel_radius,
             "right_wheel_radius": g.right_wheel_radius,
             "half_width": g.half_width,
-            "believed_half_width": believed.half_width,
-            "e_d": planted_e_d,
-            "e_b": planted_e_b,
+            "believed_half_width": report.believed.half_width,
+            "e_d": report.planted_e_d,
+            "e_b": report.planted_e_b,
         },
         "umbmark": {
             "before": {
@@ -78,23 +79,25 @@ def run(args: argparse.Namespace) -> int:
             "beta": correction.beta,
             "e_d": correction.e_d,
             "e_b": correction.e_b,
-            "after_e_max": after_umbmark.e_max,
+            "after_e_max": report.after_umbmark.e_max,
         },
         "least_squares": {
             "left_wheel_radius": fitted.left_wheel_radius,
             "right_wheel_radius": fitted.right_wheel_radius,
             "half_width": fitted.half_width,
-            **multipliers,
-            "after_e_max": after_fit.e_max,
+            **report.ros_multipliers,
+            "after_e_max": report.after_fit.e_max,
         },
     }
-    if args.json:
-        print(dumps(result))
-        return 0
+
+
+def _print(report: CalibrationReport) -> None:
+    g, before, correction, fitted = report.geometry, report.before, report.correction, report.fitted
+    multipliers = report.ros_multipliers
     print(
         f"vehicle: wheels built r_L = {g.left_wheel_radius:.5f} m, r_R = {g.right_wheel_radius:.5f}"
         f" m (nominal {g.wheel_radius:g}); L = {g.half_width:g} m, believed "
-        f"{believed.half_width:.5g} m"
+        f"{report.believed.half_width:.5g} m"
     )
     print(f"UMBmark, {before.side:g} m square, driven by odometry, error = true - odometry:")
     print(
@@ -104,10 +107,10 @@ def run(args: argparse.Namespace) -> int:
     )
     print(
         f"  alpha = {correction.alpha:+.5f} rad, beta = {correction.beta:+.5f} rad -> "
-        f"E_d = {correction.e_d:.5f} (planted {planted_e_d:.5f}), "
-        f"E_b = {correction.e_b:.5f} (planted {planted_e_b:.5f})"
+        f"E_d = {correction.e_d:.5f} (planted {report.planted_e_d:.5f}), "
+        f"E_b = {correction.e_b:.5f} (planted {report.planted_e_b:.5f})"
     )
-    print(f"  after UMBmark correction: E_max = {after_umbmark.e_max:.4f} m")
+    print(f"  after UMBmark correction: E_max = {report.after_umbmark.e_max:.4f} m")
     print("Least squares over the same runs (encoder increments vs true motion):")
     print(
         f"  r_L = {fitted.left_wheel_radius:.5f} m, r_R = {fitted.right_wheel_radius:.5f} m, "
@@ -119,5 +122,4 @@ def run(args: argparse.Namespace) -> int:
         f"{multipliers['left_wheel_radius_multiplier']:.5f}, right_wheel_radius_multiplier = "
         f"{multipliers['right_wheel_radius_multiplier']:.5f}"
     )
-    print(f"  after least-squares fit: E_max = {after_fit.e_max:.4f} m")
-    return 0
+    print(f"  after least-squares fit: E_max = {report.after_fit.e_max:.4f} m")
