@@ -54,3 +54,15 @@ def test_module_entry_point_runs():
         check=False,
     )
     assert result.returncode == 0 and "Type II" in result.stdout
+
+
+def test_only_the_command_layer_knows_argparse():
+    # Library functions take plain values; parsing stays in cli.py and commands/.
+    from pathlib import Path
+
+    import twowheel_mj
+
+    package = Path(twowheel_mj.__file__).parent
+    library = [p for p in package.rglob("*.py") if "commands" not in p.parts and p.name != "cli.py"]
+    assert len(library) > 10
+    assert [p.name for p in library if "argparse" in p.read_text()] == []

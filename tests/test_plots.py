@@ -1,10 +1,15 @@
 """The paper's figures from simulation: each is drawn, captioned and saved as a non-empty PNG."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from PIL import Image
 
 from twowheel_mj import plots
+from twowheel_mj.analysis import CaseRun
 from twowheel_mj.programs import bowtie
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import simulate
@@ -20,8 +25,21 @@ def case(vehicle, v_left, v_right, duration=3.0, physics=True):
     program = Program((Segment(v_left, v_right, duration),), pose0=(0.0, 0.0, np.pi / 2))
     plan = program.sample(0.05)
     if not physics:
-        return plots.CaseRun(v_left, v_right, plan, None, "at t = 1 s (segment 0): stopped")
-    return plots.CaseRun(v_left, v_right, plan, simulate(program, vehicle=vehicle))
+        return CaseRun(v_left, v_right, plan, None, "at t = 1 s (segment 0): stopped")
+    return CaseRun(v_left, v_right, plan, simulate(program, vehicle=vehicle))
+
+
+def test_importing_plots_neither_loads_the_renderer_nor_chooses_a_gl_backend():
+    # A fresh interpreter: this one has imported render (and conftest set MUJOCO_GL) already.
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    probe = (
+        "import os, sys; import twowheel_mj.plots; "
+        "print('twowheel_mj.render' in sys.modules, 'MUJOCO_GL' in os.environ)"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True
+    )
+    assert result.stdout.split() == ["False", "False"]
 
 
 def check_png(path, min_size=(400, 300)):

@@ -52,6 +52,14 @@ def test_turn_radius_yaw_rate_and_speed(vehicle, v_left, v_right):
     assert steady.yaw_rate_measured / steady.yaw_rate_analytic == pytest.approx(1, abs=5e-3)
     assert steady.speed_measured / steady.speed_analytic == pytest.approx(1, abs=5e-3)
     assert np.sign(steady.radius_measured) == np.sign(steady.radius_analytic)
+    assert steady.wheels_settled  # 20 s: the ~1 s start transient ends before the 2 s window
+
+
+def test_a_run_shorter_than_the_start_transient_is_not_settled(vehicle):
+    # 1 s from rest to V_R = 5 m/s: the torque-limited servos need ~1.3 s, and the window starts
+    # at a third of the run (0.33 s), so the right wheel is still far below its command there.
+    _, trajectory = drive(vehicle, 2.0, 5.0, 1.0)
+    assert not analysis.steady_state(trajectory, 2.0, 5.0).wheels_settled
 
 
 def test_turn_radius_median_meets_the_target(vehicle):

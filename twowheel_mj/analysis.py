@@ -8,10 +8,11 @@ import math
 import numpy as np
 
 from twowheel_mj import kinematics
-from twowheel_mj.segments import Program
+from twowheel_mj.segments import KinematicTrajectory, Program
 from twowheel_mj.trajectory import Trajectory
 
 __all__ = [
+    "CaseRun",
     "CircleFit",
     "SteadyState",
     "closure_error",
@@ -31,6 +32,34 @@ RATE_FLOOR = 1e-9
 
 SPEED_FLOOR = 1e-6
 """Measured centre speeds below this (m/s) with no turn count as a halt (R = nan)."""
+
+SETTLED_REL, SETTLED_ABS = 0.01, 0.01
+"""The wheels count as settled when every sample of the steady window turns each wheel within
+1% of its commanded speed plus 0.01 rad/s (the absolute part covers commands near zero)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CaseRun:
+    """One constant-speed case: the commands, the closed form, what the physics did.
+
+    What the case figures of `twowheel_mj.plots` draw and `twowheel_mj.report` tabulates.
+
+    Attributes:
+      v_left, v_right: the commanded wheel speeds V_L, V_R (m/s).
+      plan: the kinematic closed form, sampled (`Program.sample`).
+      physics: what MuJoCo did, or None when the run stopped (then ``error`` says why).
+      error: the `SimulationError` message of a stopped run, else "".
+    """
+
+    v_left: float
+    v_right: float
+    plan: KinematicTrajectory
+    physics: Trajectory | None = None
+    error: str = ""
+
+    @property
+    def title(self) -> str:
+        return f"V_L = {self.v_left:g}, V_R = {self.v_right:g} m/s"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -93,6 +122,9 @@ class SteadyState:
       speed_analytic / speed_measured: V_P (m/s), measured as the mean forward velocity of P.
       fit: the circle fit (None when not used).
       window: (start, end) time of the steady window (s).
+      wheels_settled: whether both wheels turned at their commanded speed over the whole window
+        (within `SETTLED_REL` and `SETTLED_ABS`); False means the start transient reaches into
+        the window and the measured values are not steady-state (run longer).
     """
 
     radius_analytic: float
@@ -103,6 +135,7 @@ class SteadyState:
     speed_measured: float
     fit: CircleFit | None
     window: tuple[float, float]
+    wheels_settled: bool
 
 
 def steady_state(
@@ -144,7 +177,14 @@ def steady_state(
         speed_measured=speed,
         fit=fit,
         window=(float(t[window][0]), float(t[-1])),
+        wheels_settled=_wheels_settled(trajectory, window),
     )
+
+
+def _wheels_settled(trajectory: Trajectory, window: np.ndarray) -> bool:
+    command = trajectory.ctrl[window]
+    lag = np.abs(trajectory.wheel_speed[window] - command)
+    return bool(np.all(lag <= SETTLED_REL * np.abs(command) + SETTLED_ABS))
 
 
 def pose_errors(trajectory: Trajectory, program: Program) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,7 @@ dash-dot, the left wheel's dashed. In x-y panels those styles carry the physics 
 kinematic closed form (eqs 5-7) is a thin black dotted line over it; in time-response panels
 (x-t, y-t) the physics is solid and the kinematics dashed, coloured by point (P black, left wheel
 blue, right wheel red). Paths (Figs 16, 18) are coloured per segment with the colours the videos
-use (`twowheel_mj.render.segment_rgba`).
+use (`twowheel_mj.palette.segment_rgba`).
 
 Figures are built on ``matplotlib.figure.Figure`` with the Agg canvas (no pyplot, no display, no
 global state) and saved with `save` (temporary file, then rename). Each function returns the
@@ -15,7 +15,6 @@ reproduces and the PAPER_NOTES.md reading it depends on.
 
 from __future__ import annotations
 
-import dataclasses
 import io
 import math
 from collections.abc import Sequence
@@ -26,13 +25,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from twowheel_mj.analysis import CaseRun
 from twowheel_mj.motion import MotionType, classify, classify_array
-from twowheel_mj.render import segment_rgba
-from twowheel_mj.segments import KinematicTrajectory, Program
+from twowheel_mj.palette import segment_rgba
+from twowheel_mj.segments import Program
 from twowheel_mj.trajectory import Trajectory, atomic_write
 
 __all__ = [
-    "CaseRun",
     "case_responses",
     "motion_type_map",
     "path_figure",
@@ -50,28 +49,6 @@ KINEMATIC = {"color": "black", "linestyle": ":", "linewidth": 1.0}
 """x-y panels: the closed-form kinematics, thin and dotted over the physics."""
 
 DPI = 100
-
-
-@dataclasses.dataclass(frozen=True)
-class CaseRun:
-    """One constant-speed case as a figure needs it.
-
-    Attributes:
-      v_left, v_right: the commanded wheel speeds V_L, V_R (m/s).
-      plan: the kinematic closed form, sampled (`Program.sample`).
-      physics: what MuJoCo did, or None when the run stopped (then ``error`` says why).
-      error: the `SimulationError` message of a stopped run, else "".
-    """
-
-    v_left: float
-    v_right: float
-    plan: KinematicTrajectory
-    physics: Trajectory | None = None
-    error: str = ""
-
-    @property
-    def title(self) -> str:
-        return f"V_L = {self.v_left:g}, V_R = {self.v_right:g} m/s"
 
 
 def _figure(width: float, height: float) -> Figure:

@@ -7,15 +7,12 @@ path of P as a faint guide; the ball caster (its geom is in the hidden collision
 box (time, segment, motion type, commanded V_L and V_R) is drawn into the pixels with Pillow,
 since ``mujoco.Renderer`` has no overlay API.
 
-OpenGL backend. MuJoCo picks its backend from ``MUJOCO_GL`` when ``mujoco`` is first imported.
-Importing this module sets ``MUJOCO_GL=egl`` (Mesa's EGL renders on a CPU-only machine too) when
-the user has not set it and mujoco is not imported yet; if libEGL cannot be loaded but OSMesa
-can, it sets ``osmesa`` and says so on stderr. If mujoco was imported first, its choice stands,
-with one exception: with ``MUJOCO_GL`` unset (MuJoCo's default, GLFW, which needs a display) and
-no ``DISPLAY``/``WAYLAND_DISPLAY``, the renderer's context class is switched to EGL when the first
-`VideoRenderer` opens, so test runs and scripts that imported `twowheel_mj.sim` first still
-render headless. ``mujoco`` itself is imported lazily, so `add_video_options` costs nothing at
-CLI start.
+OpenGL backend: importing this module calls `twowheel_mj._gl.select_gl_backend` (``MUJOCO_GL=egl``
+before mujoco's first import unless the user chose one), and `open_renderer` calls
+`twowheel_mj._gl.headless_default_context` (EGL instead of a GLFW context no display can hold);
+`twowheel_mj._gl` says which MuJoCo behaviour each works around. ``mujoco`` itself is imported
+lazily, so importing this module costs nothing at CLI start. The command-line options that
+describe a video are in `twowheel_mj.commands._video`.
 
 Videos are written with mediapy (ffmpeg from ``imageio-ffmpeg`` when none is on PATH) to a
 temporary name in the target folder, renamed when complete: an interrupted render leaves no file.
@@ -23,9 +20,6 @@ temporary name in the target folder, renamed when complete: an interrupted rende
 
 from __future__ import annotations
 
-import argparse
-import ctypes
-import ctypes.util
 import dataclasses
 import math
 import os
@@ -39,7 +33,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twowheel_mj.motion import classify_array
+from twowheel_mj._gl import gl_backend, headless_default_context, select_gl_backend
+from twowheel_mj.motion import MotionType, classify_array
+from twowheel_mj.palette import segment_rgba
 from twowheel_mj.trajectory import Trajectory
 
 if TYPE_CHECKING:
@@ -53,15 +49,12 @@ __all__ = [
     "VIDEO_SUFFIXES",
     "RenderError",
     "VideoOptions",
+    "VideoInfo",
     "VideoRenderer",
-    "add_video_options",
     "gl_backend",
     "open_renderer",
     "render_video",
-    "segment_rgba",
     "check_video_path",
-    "video_from_args",
-    "video_options",
 ]
 
 CAMERAS = ("track", "top")
@@ -91,19 +84,6 @@ _EYE9 = np.eye(3).ravel()
 _CASTER_RGBA = np.float32([0.75, 0.75, 0.75, 1.0])
 _INVISIBLE = np.float32([0.0, 0.0, 0.0, 0.0])
 
-# Segment colours (matplotlib's tab10), shared with twowheel_mj.plots.
-_PALETTE = (
-    (0.122, 0.467, 0.706), (1.000, 0.498, 0.055), (0.173, 0.627, 0.173), (0.839, 0.153, 0.157),
-    (0.580, 0.404, 0.741), (0.549, 0.337, 0.294), (0.890, 0.467, 0.761), (0.498, 0.498, 0.498),
-    (0.737, 0.741, 0.133), (0.090, 0.745, 0.812),
-)  # fmt: skip
-
-
-def segment_rgba(index: int, alpha: float = 1.0) -> tuple[float, float, float, float]:
-    """Colour of segment ``index`` (RGBA in [0, 1]), the same in videos and figures."""
-    red, green, blue = _PALETTE[index % len(_PALETTE)]
-    return (red, green, blue, alpha)
-
 
 class RenderError(ValueError):
     """No OpenGL context could be opened, or the video could not be encoded.
@@ -113,61 +93,7 @@ class RenderError(ValueError):
     """
 
 
-# --- OpenGL backend ------------------------------------------------------------------------------
-
-_BACKEND_NOTE: list[str] = []
-
-
-def _can_load(name: str) -> bool:
-    found = ctypes.util.find_library(name)
-    for candidate in filter(None, (found, f"lib{name}.so.1", f"lib{name}.so")):
-        try:
-            ctypes.CDLL(candidate)
-            return True
-        except OSError:
-            continue
-    return False
-
-
-def _select_gl_backend() -> None:
-    """Set ``MUJOCO_GL`` before mujoco's first import, unless the user has chosen one."""
-    if "MUJOCO_GL" in os.environ or "mujoco" in sys.modules or sys.platform != "linux":
-        return
-    if not _can_load("EGL") and _can_load("OSMesa"):
-        os.environ["MUJOCO_GL"] = "osmesa"
-        message = "twowheel-mj: libEGL not found; rendering with OSMesa (slower)"
-        _BACKEND_NOTE.append(message)
-        print(message, file=sys.stderr)
-        return
-    os.environ["MUJOCO_GL"] = "egl"
-
-
-_select_gl_backend()
-
-
-def gl_backend() -> str:
-    """The OpenGL backend MuJoCo uses (or will use) in this process, e.g. 'egl'."""
-    return os.environ.get("MUJOCO_GL", "") or "glfw (MuJoCo's default)"
-
-
-def _headless_default_context() -> None:
-    """If mujoco was imported with its GLFW default and there is no display, use EGL instead."""
-    if sys.platform != "linux" or os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
-        return
-    try:
-        from mujoco.rendering.classic import gl_context
-    except ImportError:
-        return
-    if getattr(gl_context, "_MUJOCO_GL", None) != "" or getattr(gl_context, "_swapped", False):
-        return
-    try:
-        from mujoco.egl import GLContext
-    except ImportError:
-        return
-    gl_context.GLContext = GLContext
-    gl_context._swapped = True
-    os.environ.setdefault("MUJOCO_GL", "egl")
-
+select_gl_backend()  # before anything imports mujoco: MUJOCO_GL is read at its first import
 
 MIN_FPS, MAX_FPS = 1.0, 240.0
 """Frame rates accepted for videos (frames/s)."""
@@ -197,7 +123,7 @@ def open_renderer(model: mujoco.MjModel, width: int, height: int, *, max_geom: i
                 f"{name} {value} px exceeds the offscreen framebuffer's {limit} px "
                 f"(models/scene.xml <global off{name}>); use {name} <= {limit}"
             )
-    _headless_default_context()
+    headless_default_context()
     try:
         return mujoco.Renderer(model, height, width, max_geom=max_geom)
     except Exception as error:  # the GL stack raises many types; all mean "no context"
@@ -278,73 +204,6 @@ def _positive_number(value: Any) -> bool:
         and math.isfinite(value)
         and value > 0
     )
-
-
-def add_video_options(parser: argparse.ArgumentParser) -> None:
-    """``--video FILE`` and the render options, for a subcommand that produces a Trajectory."""
-    defaults = VideoOptions()
-    group = parser.add_argument_group("video")
-    group.add_argument("--video", metavar="FILE", help="render the run to FILE (.mp4 or .gif)")
-    group.add_argument("--width", type=int, default=defaults.width, help="frame width (px)")
-    group.add_argument("--height", type=int, default=defaults.height, help="frame height (px)")
-    group.add_argument("--fps", type=float, default=defaults.fps, help="video frames per second")
-    group.add_argument(
-        "--speed",
-        type=float,
-        default=defaults.speed,
-        help=f"playback speed, simulated s per video s (default {defaults.speed:g}: time-lapse)",
-    )
-    group.add_argument("--camera", choices=CAMERAS, default=defaults.camera, help="camera")
-    group.add_argument(
-        "--video-duration",
-        type=float,
-        default=None,
-        metavar="S",
-        help="render only the first S simulated seconds (default: the whole run)",
-    )
-
-
-def video_options(args: argparse.Namespace) -> VideoOptions | None:
-    """The `VideoOptions` that `add_video_options`' arguments describe; None without --video.
-
-    Checks the file name and folder too, so that a command can call this before its run.
-
-    Raises:
-      ValueError: bad option values or video path (one line naming it).
-    """
-    if not getattr(args, "video", None):
-        return None
-    check_video_path(args.video)
-    return VideoOptions(
-        width=args.width,
-        height=args.height,
-        fps=args.fps,
-        speed=args.speed,
-        camera=args.camera,
-        duration=args.video_duration,
-    )
-
-
-def video_from_args(
-    args: argparse.Namespace,
-    trajectory: Trajectory,
-    *,
-    vehicle: Vehicle,
-    program: Program | None = None,
-) -> VideoInfo | None:
-    """Render ``--video FILE`` for a command's run (progress and a summary line on stderr)."""
-    options = video_options(args)
-    if options is None:
-        return None
-    info = render_video(
-        trajectory, args.video, vehicle=vehicle, program=program, options=options, progress=True
-    )
-    print(
-        f"video {info.path}: {info.frames} frames at {info.fps:g} fps, {options.speed:g}x, "
-        f"{options.width}x{options.height}, {options.camera} camera ({info.seconds:.1f} s)",
-        file=sys.stderr,
-    )
-    return info
 
 
 # --- trails --------------------------------------------------------------------------------------
@@ -650,7 +509,7 @@ class VideoRenderer:
         tr = self.trajectory
         v_left, v_right = self._speeds[i]
         segment = int(tr.segment[i])
-        motion = _TYPE_NAMES[int(self._types[i])]
+        motion = MotionType(int(self._types[i]))
         speed = self.options.speed
         lines = [
             f"t = {tr.t[i]:6.2f} s" + (f"   ({speed:g}x)" if speed != 1 else ""),
@@ -679,19 +538,6 @@ class VideoRenderer:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-_TYPE_NAMES = {
-    1: "Type I turn left fwd",
-    2: "Type II straight fwd",
-    3: "Type III turn right fwd",
-    4: "Type IV CCW spin",
-    5: "Type V halt",
-    6: "Type VI CW spin",
-    7: "Type VII turn left back",
-    8: "Type VIII straight back",
-    9: "Type IX turn right back",
-}
 
 
 def _font(size: int):

@@ -27,7 +27,7 @@ from twowheel_mj import analysis, kinematics, plots, render
 from twowheel_mj.motion import MotionType, classify, classify_array
 from twowheel_mj.programs import BUILTIN_PROGRAMS, resolve_program
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.trajectory import atomic_write
+from twowheel_mj.trajectory import Trajectory, atomic_write
 
 __all__ = [
     "CaseResult",
@@ -242,7 +242,7 @@ class CaseResult:
     """
 
     experiment: str
-    run: plots.CaseRun
+    run: analysis.CaseRun
     steady: analysis.SteadyState | None
     final_error: tuple[float, float] | None
     measured_type: int
@@ -263,7 +263,7 @@ class PathResult:
     """
 
     program: Program
-    trajectory: object
+    trajectory: Trajectory | None
     error: str
     closure: float
     worst_segment_end: float
@@ -303,18 +303,18 @@ def run_case(
     try:
         trajectory = simulate(program, vehicle=vehicle)
     except SimulationError as error:
-        run = plots.CaseRun(v_left, v_right, plan, None, str(error))
+        run = analysis.CaseRun(v_left, v_right, plan, None, str(error))
         return CaseResult(experiment, run, None, None, 0, accel)
-    run = plots.CaseRun(v_left, v_right, plan, trajectory)
+    run = analysis.CaseRun(v_left, v_right, plan, trajectory)
     distance, heading = analysis.pose_errors(trajectory, program)
     steady = None
     kind = classify(v_left, v_right)
-    if kind.value != 5:  # a halt has no rate or radius to measure
+    if kind is not MotionType.V:  # a halt has no rate or radius to measure
         steady = analysis.steady_state(trajectory, v_left, v_right)
         measured = measured_type(steady.speed_measured, steady.yaw_rate_measured, length)
     else:
         drift = float(np.max(distance))
-        measured = 5 if drift < MEASURED_TYPE_TOL * duration else 0
+        measured = MotionType.V.value if drift < MEASURED_TYPE_TOL * duration else 0
     return CaseResult(
         experiment, run, steady, (float(distance[-1]), float(heading[-1])), measured, accel
     )
@@ -467,7 +467,7 @@ def run_paper(
     return report
 
 
-def _draw(kind: str, runs: Sequence[plots.CaseRun], caption: str):
+def _draw(kind: str, runs: Sequence[analysis.CaseRun], caption: str):
     drawers = {
         "p": plots.trajectories_p,
         "wheels": plots.wheel_trajectories,
@@ -500,7 +500,7 @@ def _num(value: float | None, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
-def _radius(run: plots.CaseRun, half_width: float) -> float:
+def _radius(run: analysis.CaseRun, half_width: float) -> float:
     return float(kinematics.turning_radius(run.v_left, run.v_right, half_width))
 
 

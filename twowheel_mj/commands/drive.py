@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from twowheel_mj.commands._common import add_vehicle_options, dumps, vehicle_params
-from twowheel_mj.render import add_video_options, video_from_args, video_options
+from twowheel_mj.commands._video import add_video_options, video_from_args, video_options
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -47,10 +45,6 @@ def run(args: argparse.Namespace) -> int:
     )
     trajectory = simulate(program, vehicle=vehicle)
     steady = analysis.steady_state(trajectory, args.vl, args.vr)
-    window = trajectory.t >= steady.window[0]
-    # Steady when, over the whole window, both wheels turn within 1% (+0.01 rad/s) of command.
-    lag = np.abs(trajectory.wheel_speed[window] - trajectory.ctrl[window])
-    reached = bool(np.all(lag <= 0.01 * np.abs(trajectory.ctrl[window]) + 0.01))
     planned_end = program.waypoints()[-1]
     measured_end = trajectory.pose[-1]
     if args.csv:
@@ -67,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         "final_pose_analytic": planned_end,
         "final_pose_measured": measured_end,
         "steady_window": steady.window,
-        "steady": reached,
+        "steady": steady.wheels_settled,
     }
     if args.json:
         print(dumps(result))
@@ -91,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         f"final pose measured  ({measured_end[0]:.4f}, {measured_end[1]:.4f}, "
         f"{measured_end[2]:.4f})"
     )
-    if not reached:
+    if not steady.wheels_settled:
         print(
             "note: the wheels had not settled at their commanded speed in the measuring window "
             "(start transient); the measured values are not steady-state: run longer"

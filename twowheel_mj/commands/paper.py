@@ -57,10 +57,11 @@ def type_table(length: float = PAPER_HALF_WIDTH) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from twowheel_mj import render  # sets MUJOCO_GL before mujoco is imported
+    from twowheel_mj._gl import select_gl_backend
+
+    select_gl_backend()  # the videos need MUJOCO_GL chosen before mujoco's first import
     from twowheel_mj.report import check_out_dir, run_paper
 
-    del render
     check_out_dir(args.out)  # a bad --out fails before anything runs
     print(type_table())
     print()

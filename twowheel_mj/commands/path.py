@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from twowheel_mj.commands._common import add_vehicle_options, dumps, vehicle_params
-from twowheel_mj.render import add_video_options, video_from_args, video_options
+from twowheel_mj.commands._video import add_video_options, video_from_args, video_options
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
