@@ -55,7 +55,7 @@ def test_boundaries_use_the_tolerance():
     assert classify(1.0, 1.0 - 10 * DEFAULT_TOL) is MotionType.III
     # A wider tolerance moves the boundary.
     assert classify(1.0, 1.01, tol=0.1) is MotionType.II
-    # Pivots on a stopped wheel are turns, not spins (PAPER_NOTES.md).
+    # Pivots on a stopped wheel are turns, not spins (docs/paper_notes.md #2).
     assert classify(0.0, 1.0) is MotionType.I
     assert classify(1.0, 0.0) is MotionType.III
     assert classify(-1.0, 0.0) is MotionType.IX

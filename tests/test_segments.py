@@ -100,7 +100,7 @@ def test_bowtie_waypoints_and_closure():
     assert headings[-1] == pytest.approx(math.pi / 4, abs=1e-12)
     spins = [s for s in program.segments if s.motion_type in (MotionType.IV, MotionType.VI)]
     assert len(spins) == 4
-    for spin in spins:  # 3pi/4 at |omega| = 1/1.8 rad/s: about 4.24 s (PAPER_NOTES.md)
+    for spin in spins:  # 3pi/4 at |omega| = 1/1.8 rad/s: about 4.24 s (docs/paper_notes.md #4)
         assert spin.duration == pytest.approx(0.75 * math.pi * 1.8, rel=1e-14)
         assert abs(spin.v_left) == 1.0 and spin.v_right == -spin.v_left
 

@@ -1,7 +1,7 @@
 """The nine motion types of Table 1 / Figs. 13-14, and the rule that sorts wheel speeds into them.
 
 Rows are the sign of V_P = (V_R + V_L)/2 (forward, none, backward); columns the side of the centre
-of rotation (left, none, right); a spin takes the left column when CCW. See PAPER_NOTES.md.
+of rotation (left, none, right); a spin takes the left column when CCW. See docs/paper_notes.md.
 
     |         | centre left        | none               | centre right        |
     | V_P > 0 | I   turn left fwd  | II   straight fwd  | III  turn right fwd |
@@ -109,7 +109,7 @@ def classify_array(
 
 
 def classify(v_left: float, v_right: float, *, tol: float = DEFAULT_TOL) -> MotionType:
-    """Motion type of constant wheel speeds (V_L, V_R), following Table 1 and PAPER_NOTES.md.
+    """Motion type of constant wheel speeds (V_L, V_R), following Table 1 (docs/paper_notes.md).
 
     Args:
       v_left: V_L (m/s).

@@ -10,7 +10,8 @@ use (`twowheel_mj.palette.segment_rgba`).
 Figures are built on ``matplotlib.figure.Figure`` with the Agg canvas (no pyplot, no display, no
 global state) and saved with `save` (temporary file, then rename). Each function returns the
 figure with its caption in ``figure.caption`` (also drawn under the axes): the paper figure it
-reproduces and the PAPER_NOTES.md reading it depends on.
+reproduces and the reading of the paper it depends on, cited as ``paper_notes.md #N`` (item N of
+``docs/paper_notes.md``).
 """
 
 from __future__ import annotations

@@ -7,8 +7,9 @@ the figures (`twowheel_mj.plots`), renders a video of each path (`twowheel_mj.re
 whole files. A case the physics cannot finish (`SimulationError`, e.g. a lifted wheel) is kept
 and reported as stopped; it does not stop the job.
 
-Conventions (PAPER_NOTES.md): L = 1.8 m; Section IV.A starts every case at P = (0, 0) with heading
-pi/2 (the paper states it from Fig 3 on; we use it for Fig 2 too); V_R > V_L turns CCW (Lemma 1).
+Conventions (docs/paper_notes.md): L = 1.8 m; Section IV.A starts every case at P = (0, 0) with
+heading pi/2 (the paper states it from Fig 3 on; we use it for Fig 2 too); V_R > V_L turns CCW
+(Lemma 1). Captions cite that page's items as ``paper_notes.md #N``.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ class Experiment:
       figure: the paper's figure, e.g. 'Fig. 4'.
       kind: 'p' (Fig 2), 'wheels' (Figs 3, 4, 6), 'time' (Figs 5, 7), 'case' (Figs 8-12).
       cases: (V_L, V_R) pairs (m/s).
-      caption: the caption (paper figure, PAPER_NOTES reading, physics remarks).
+      caption: the caption (paper figure, the docs/paper_notes.md reading, physics remarks).
       duration: seconds per case; None: one full turn capped at `MAX_CASE_TIME`.
     """
 
@@ -108,7 +109,7 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
                 "wheels",
                 tuple((2.0, vr) for vr in (-2.0, 0.0, 3.0)),
                 "Paper Fig. 4 (reduced, --quick): V_L = 2 m/s. V_R > V_L turns CCW "
-                "(Lemma 1; PAPER_NOTES 1).",
+                "(Lemma 1; paper_notes.md #1).",
             ),
             Experiment(
                 "fig10_vl0",
@@ -116,7 +117,7 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
                 "case",
                 ((0.0, 5.0), (0.0, -5.0)),
                 "Paper Fig. 10: V_L = 0, V_R = +-5 m/s: pivots about the left wheel "
-                "(|R| = L, PAPER_NOTES 2).",
+                "(|R| = L, paper_notes.md #2).",
                 STRAIGHT_TIME,
             ),
         )
@@ -142,7 +143,7 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             tuple((0.0, vr) for vr in (-2.0, -1.0, 0.0, 1.0, 2.0)),
             "Paper Fig. 3: wheel trajectories for V_L = 0 and V_R in {-2, -1, 0, 1, 2} m/s, "
             "heading pi/2. V_R != 0 pivots about the stopped left wheel (P on a circle of radius "
-            "L), not a spin as the text says (PAPER_NOTES 2); V_R = 0 halts.",
+            "L), not a spin as the text says (paper_notes.md #2); V_R = 0 halts.",
         ),
         Experiment(
             "fig04_wheels_vl2",
@@ -151,7 +152,7 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             tuple((2.0, vr) for vr in fig4),
             "Paper Fig. 4: V_L = 2 m/s, V_R in {-2, ..., 3} m/s. V_R > V_L turns "
             "counterclockwise (Lemma 1, eq. 15), not clockwise as Section IV.A Case 2 says "
-            "(PAPER_NOTES 1); V_R < 0 gives |R| < L; V_R = -V_L spins clockwise.",
+            "(paper_notes.md #1); V_R < 0 gives |R| < L; V_R = -V_L spins clockwise.",
         ),
         Experiment(
             "fig05_time_vl2",
@@ -167,7 +168,7 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "wheels",
             tuple((-2.0, vr) for vr in (-3.0, -2.0, -1.0, 0.0, 1.0, 2.0)),
             "Paper Fig. 6: V_L = -2 m/s, V_R in {-3, ..., 2} m/s: the mirror of Fig. 4 "
-            "(Lemma 1 directions, PAPER_NOTES 1).",
+            "(Lemma 1 directions, paper_notes.md #1).",
         ),
         Experiment(
             "fig07_time_vl-2",
@@ -201,8 +202,8 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "case",
             ((0.0, 5.0), (0.0, -5.0)),
             "Paper Fig. 10: V_L = 0, V_R = +-5 m/s, items (iii), (iv): pivots about the stopped "
-            "left wheel (|R| = L, PAPER_NOTES 2); 'turn left backward' read as centre on the "
-            "left while reversing (PAPER_NOTES, Table 1).",
+            "left wheel (|R| = L, paper_notes.md #2); 'turn left backward' read as centre on the "
+            "left while reversing (paper_notes.md, Table 1).",
             STRAIGHT_TIME,
         ),
         Experiment(
@@ -418,7 +419,7 @@ def run_paper(
         "Paper Fig. 14: the nine motion types of Table 1 over the (V_R, V_L) plane; the "
         "boundaries V_R = V_L (II, VIII), V_R = -V_L (IV, VI) and the halt V at the origin are "
         "lines and a point. 'Turn left backward' (VII) = centre on the left while reversing "
-        "(PAPER_NOTES). Markers: every simulated case, classified from the measured V_P and "
+        "(paper_notes.md). Markers: every simulated case, classified from the measured V_P and "
         f"omega with tolerance {MEASURED_TYPE_TOL} m/s."
     )
     plots.save(plots.motion_type_map(measured, caption=caption), folder / "fig14_motion_types.png")
@@ -483,12 +484,12 @@ def _path_caption(name: str, number: str) -> str:
             "Paper Fig. 16: Example 1, two semicircles (V_L = 2, V_R = 1, R = -5.4 m) joined by "
             "straights at 1 m/s, from heading 0; (a) trajectory by segment, P solid, right wheel "
             "dash-dot, left wheel dashed, kinematics dotted; (b) X-t, Y-t of P. Step (v) read as "
-            "'forwards to (0, 0)' and (vi) 'halts at (0, 0)' (PAPER_NOTES 3)."
+            "'forwards to (0, 0)' and (vi) 'halts at (0, 0)' (paper_notes.md #3)."
         )
     return (
         f"Paper Fig. {number}: Example 2, the bow-tie '8' with four 3pi/4 self-spins, from "
         "heading pi/4; (a) by segment, (b) X-t, Y-t of P. Step (v) runs through the origin to "
-        "(-5, 5), not to (-5, -5) as printed (PAPER_NOTES 4)."
+        "(-5, 5), not to (-5, -5) as printed (paper_notes.md #4)."
     )
 
 
@@ -540,7 +541,9 @@ def _report(vehicle, cases, paths, figures, *, quick: bool, elapsed: float) -> s
         "fast cases are mostly the start transient: the physics starts from rest and the "
         "torque-limited servos take about 1-2 s to reach speed, while the closed form starts at "
         "full speed, so the vehicle lags (and, in a turn, its circle is shifted); R, omega and "
-        "V_P measure the steady motion after it.",
+        "V_P measure the steady motion after it. Captions cite the project's reading of the "
+        "paper where it contradicts itself as paper_notes.md #N: item N of docs/paper_notes.md "
+        "in the twowheel-mj repository.",
         "",
         "## Constant-speed cases (Figs. 2-12)",
         "",
