@@ -7,7 +7,7 @@ Liaw, Kuo, Hung, Hu, "A Study of Two-Wheel Vehicle Dynamics with Constant Speed"
     theta' = omega = (V_R - V_L) / (2 L)     (7)
     V_P = (V_R + V_L) / 2
 
-Conventions (../shared/PAPER_NOTES.md): ``half_width`` is L, HALF the track width, in m; wheel
+Conventions (docs/paper_notes.md): ``half_width`` is L, HALF the track width, in m; wheel
 speeds ``v_left``/``v_right`` are linear speeds of the wheel contacts in m/s; heading theta is in
 rad, CCW from the X axis; the signed turning radius R > 0 puts the centre of rotation on the
 vehicle's left. Every function broadcasts over numpy arrays.

@@ -207,7 +207,7 @@ def stadium(*, half_width: float | None = None) -> Program:
     The paper prints: (i) V = 1, forwards to (5, 0); (ii) V_L = 2, V_R = 1, turn right pi with
     R = 5.4; (iii) forwards to (-5, -10.8); (iv) turn right pi; (v) "forwards to (-5, 0)";
     (vi) "halts at (-5, 0)". After (iv) the vehicle already stands at (-5, 0) heading 0, so (v)
-    as printed has zero length; we follow PAPER_NOTES.md: (v) forwards to (0, 0), (vi) halt at
+    as printed has zero length; docs/paper_notes.md #3: (v) forwards to (0, 0), (vi) halt at
     (0, 0). The arcs are given by their geometry (signed R = -5.4 m, V_P = 1.5 m/s), which at the
     paper's L = 1.8 m is exactly (V_L, V_R) = (2, 1), omega = -1/3.6 rad/s, 3.6 pi s per arc.
     Waypoints: (0,0,0) -> (5,0,0) -> (5,-10.8,pi) -> (-5,-10.8,pi) -> (-5,0,2pi) -> (0,0,2pi).
@@ -220,7 +220,7 @@ def bowtie(*, half_width: float | None = None) -> Program:
 
     The paper prints step (v) as "forwards to (-5, -5)". After the CW spin at (5, -5) the
     heading is 3pi/4, so that leg runs through the origin to (-5, 5); step (vii) then goes to
-    (-5, -5) and (ix) back to the origin (PAPER_NOTES.md). Path:
+    (-5, -5) and (ix) back to the origin (docs/paper_notes.md #4). Path:
     (0,0) -> (5,5) -> (5,-5) -> (-5,5) -> (-5,-5) -> (0,0), straights at 1 m/s, spins with
     |V| = 1 m/s (|omega| = 1/1.8 rad/s, 1.35 pi s each), and a final halt.
     """
