@@ -1,4 +1,4 @@
-"""Fidelity table: MuJoCo physics against the closed form over the paper's settings (issue 3).
+"""Fidelity table: MuJoCo physics against the closed form over the paper's settings.
 
 Run:  python benchmarks/fidelity.py [--markdown]
 

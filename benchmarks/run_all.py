@@ -1,4 +1,4 @@
-"""Every benchmark of the project in one go, as one table of ratios and figures (issue 7).
+"""Every benchmark of the project in one go, as one table of ratios and figures.
 
 Run:  python benchmarks/run_all.py [--quick] [--soak] [--show-output]
 

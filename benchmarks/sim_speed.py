@@ -1,4 +1,4 @@
-"""Speed of the physics runner (issue 3): recording overhead and real-time factor, as ratios.
+"""Speed of the physics runner: recording overhead and real-time factor, as ratios.
 
 Run:  python benchmarks/sim_speed.py [--repeats 7]
 

@@ -1,4 +1,4 @@
-"""Soak run (issue 7): one hour of simulated continuous circling; memory and radius drift.
+"""Soak run: one hour of simulated continuous circling; memory and radius drift.
 
 Run:  python benchmarks/soak.py [--minutes 60]
 

@@ -9,7 +9,7 @@ one process, side by side, best of 3 interleaved: the serial runner (`simulate`,
 Python loop), the batch on one thread and the batch on every CPU. Each timing includes compiling
 the vehicle variants.
 Part 2 times the whole 1,000-simulation slip map (10 CoM heights x 10 frictions x 10 speeds,
-10 s each): grid, compile, settle, run, metrics. Targets (issue 5): batch >= 1.7x serial on this
+10 s each): grid, compile, settle, run, metrics. Targets: batch >= 1.7x serial on this
 2-core machine; the map in <= 60 s.
 """
 

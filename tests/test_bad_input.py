@@ -1,4 +1,4 @@
-"""Bad input, tried systematically: every CLI subcommand and the public API (issue 7).
+"""Bad input, tried systematically: every CLI subcommand and the public API.
 
 Every case must end in one line naming the input and leave nothing behind:
 
@@ -34,9 +34,8 @@ finished, or when the write itself is interrupted); a render leaves no file.
 
 A case that finds the product misbehaving is marked ``xfail(strict=True)`` with
 ``reason="BUG: ..."`` until the product is fixed (strict makes the fixed pass an error, so the
-mark must go). The first run found 27 such cases and 1 interrupt bug; all are fixed and
-unmarked. The physics runs here are all shorter than 1.5 s simulated (~400x real time), so the
-file runs in seconds.
+mark must go); none is marked: every case here passes. The physics runs here are all shorter
+than 1.5 s simulated (~400x real time), so the file runs in seconds.
 """
 
 from __future__ import annotations

@@ -58,7 +58,7 @@ def test_simulate_completes_finite_or_refuses_up_front(vehicle, v_left, v_right,
 )
 @given(duration=st.floats(min_value=1e6, max_value=1e300), speed=st.floats(-5.0, 5.0))
 def test_absurd_durations_are_refused_before_running(vehicle, duration, speed):
-    # A 1e9 s drive once asked numpy for 745 GiB; now the plan refuses it, naming the duration.
+    # A 1e9 s drive would ask numpy for 745 GiB of samples: the plan refuses it, naming it.
     program = Program((Segment(speed, speed, duration),), half_width=1.8)
     with pytest.raises(ValueError, match="program duration .* shorten the program"):
         simulate(program, vehicle=vehicle)

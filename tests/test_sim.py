@@ -1,8 +1,9 @@
 """Physics (MuJoCo) against the closed form, for every motion type, with stated tolerances.
 
-The bounds are the issue's fidelity targets; benchmarks/fidelity.py measures the actual margins
-(every no-slip case is several times inside them). All cases here stay in the no-slip regime:
-lateral acceleration V_P^2/|R| below half the friction limit mu g (1 - f_c) = 3.7 m/s^2.
+The bounds are the fidelity targets of the README's table; benchmarks/fidelity.py measures the
+actual margins (every no-slip case is several times inside them). All cases here stay in the
+no-slip regime: lateral acceleration V_P^2/|R| below half the friction limit mu g (1 - f_c) =
+3.7 m/s^2.
 """
 
 import json
@@ -46,9 +47,9 @@ def test_turn_radius_yaw_rate_and_speed(vehicle, v_left, v_right):
     steady = analysis.steady_state(trajectory, v_left, v_right)
     lateral = abs(steady.speed_analytic * steady.yaw_rate_analytic)
     assert lateral < 0.5 * vehicle.geometry.lateral_accel_limit  # no-slip regime by design
-    # 0.5%: the issue's worst-case radius target; measured worst is 0.074% (servo lag ~ load/kv).
+    # 0.5%: the worst-case radius target; measured worst is 0.074% (servo lag ~ load/kv).
     assert steady.radius_measured / steady.radius_analytic == pytest.approx(1, abs=5e-3)
-    # 0.5%: the issue's yaw-rate and centre-speed targets.
+    # 0.5%: the yaw-rate and centre-speed targets.
     assert steady.yaw_rate_measured / steady.yaw_rate_analytic == pytest.approx(1, abs=5e-3)
     assert steady.speed_measured / steady.speed_analytic == pytest.approx(1, abs=5e-3)
     assert np.sign(steady.radius_measured) == np.sign(steady.radius_analytic)
@@ -63,7 +64,7 @@ def test_a_run_shorter_than_the_start_transient_is_not_settled(vehicle):
 
 
 def test_turn_radius_median_meets_the_target(vehicle):
-    # Median radius error over the no-slip turns <= 0.2% (the issue's median target; measured
+    # Median radius error over the no-slip turns <= 0.2% (the median target; measured
     # 0.031% in benchmarks/fidelity.py). Together with the per-case 0.5% bound above, a
     # regression that moved every case by more than ~6x would fail here.
     errors = []
@@ -78,7 +79,7 @@ def test_turn_radius_median_meets_the_target(vehicle):
 def test_straight_forward_and_backward(vehicle, speed):
     program, trajectory = drive(vehicle, speed, speed, 20.0, heading=0.3)
     assert classify(speed, speed) in (MotionType.II, MotionType.VIII)
-    # heading drift < 0.1 deg over 20 m (issue target); nothing in a symmetric model turns it.
+    # heading drift < 0.1 deg over 20 m (target); nothing in a symmetric model turns it.
     assert abs(trajectory.theta[-1] - 0.3) < math.radians(0.1)
     direction = np.array([math.cos(0.3), math.sin(0.3)])
     travelled = trajectory.pose[-1, :2] @ direction
@@ -92,18 +93,18 @@ def test_straight_forward_and_backward(vehicle, speed):
 def test_self_spin(vehicle, wheel):
     program, trajectory = drive(vehicle, -wheel, wheel, 2 * math.pi * 1.8 / abs(wheel) * 2)
     steady = analysis.steady_state(trajectory, -wheel, wheel)
-    # yaw rate within 1% (issue target for spins)
+    # yaw rate within 1% (the target for spins)
     assert steady.yaw_rate_measured / steady.yaw_rate_analytic == pytest.approx(1, abs=0.01)
     turns = abs(trajectory.theta[-1] - trajectory.theta[0]) / (2 * math.pi)
     drift = np.max(np.linalg.norm(trajectory.pose[:, :2], axis=1))
-    # P drifts < 1 cm per turn (issue target)
+    # P drifts < 1 cm per turn (target)
     assert drift / turns < 0.01
     assert classify(-wheel, wheel) is (MotionType.IV if wheel > 0 else MotionType.VI)
 
 
 def test_halt_holds_still(vehicle):
     program, trajectory = drive(vehicle, 0.0, 0.0, 10.0)
-    # P drifts < 1 mm in 10 s (issue target): the servos hold zero speed against nothing.
+    # P drifts < 1 mm in 10 s (target): the servos hold zero speed against nothing.
     assert np.max(np.linalg.norm(trajectory.pose[:, :2], axis=1)) < 1e-3
 
 
@@ -112,7 +113,7 @@ def test_paper_paths_close_open_loop(vehicle, make):
     program = make()
     trajectory = simulate(program, vehicle=vehicle)
     closure = analysis.closure_error(trajectory, program)
-    # End pose within 1% of the path length of the planned end (issue target, open loop).
+    # End pose within 1% of the path length of the planned end (target, open loop).
     assert closure < 0.01 * program.path_length
     planned, measured = analysis.segment_ends(trajectory, program)
     assert planned.shape == measured.shape == (len(program.segments), 3)

@@ -131,8 +131,9 @@ def test_friction_threshold_brackets_the_inner_wheel_prediction():
 
 
 def test_gripping_reverse_turn_is_not_a_slide():
-    # Regression: sideslip was atan2(lateral, forward), ~180 deg for any reverse run, so every
-    # gripping reverse turn was flagged as sliding. Forward and reverse mirror each other.
+    # Sideslip is measured against the direction of travel: atan2(lateral, forward) would read
+    # ~180 deg for any reverse run and flag every gripping reverse turn as sliding. Forward and
+    # reverse mirror each other.
     from twowheel_mj import sweep
 
     result = sweep.run_sweep({"v_left": [-2.0, 2.0], "v_right": [-1.0, 1.0]}, duration=6.0)
