@@ -10,6 +10,7 @@ import pytest
 
 from twowheel_mj import render
 from twowheel_mj.cli import main
+from twowheel_mj.motion import MotionType
 from twowheel_mj.programs import stadium
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import simulate
@@ -67,6 +68,15 @@ def test_trails_and_overlay_change_the_picture(gl, vehicle, drive):
         drawn = renderer.frame(2.0).astype(float)
         assert renderer.sample_index(2.0) == len(trajectory) - 1
     assert np.abs(drawn - plain).sum(axis=2).astype(bool).mean() > 0.01
+
+
+def test_overlay_names_the_motion_type_as_motion_does(gl, vehicle):
+    program = Program((Segment(1.0, -1.0, 1.0),), half_width=vehicle.geometry.half_width)
+    trajectory = simulate(program, vehicle=vehicle, record_every=50)
+    with render.VideoRenderer(trajectory, vehicle, program=program, options=SMALL) as renderer:
+        lines = renderer.overlay_lines(len(trajectory) - 1)
+    assert lines[1] == f"segment 1/1: {MotionType.VI}"  # Type VI (clockwise self-spin)
+    assert lines[2] == "V_L = +1.00 m/s   V_R = -1.00 m/s"
 
 
 def test_video_reads_back_with_the_expected_frame_count(gl, vehicle, drive, tmp_path):

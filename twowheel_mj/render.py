@@ -503,19 +503,23 @@ class VideoRenderer:
         for t in times:
             yield self.frame(float(t))
 
-    def _overlay(self, image: np.ndarray, i: int) -> None:
-        from PIL import Image, ImageDraw
-
+    def overlay_lines(self, i: int) -> list[str]:
+        """The text box of sample ``i``: time, segment and its `MotionType`, commanded V_L, V_R."""
         tr = self.trajectory
         v_left, v_right = self._speeds[i]
         segment = int(tr.segment[i])
         motion = MotionType(int(self._types[i]))
         speed = self.options.speed
-        lines = [
+        return [
             f"t = {tr.t[i]:6.2f} s" + (f"   ({speed:g}x)" if speed != 1 else ""),
             f"segment {segment + 1}/{self._n_segments}: {motion}",
             f"V_L = {v_left:+.2f} m/s   V_R = {v_right:+.2f} m/s",
         ]
+
+    def _overlay(self, image: np.ndarray, i: int) -> None:
+        from PIL import Image, ImageDraw
+
+        lines = self.overlay_lines(i)
         font = self._font
         size = font.size if hasattr(font, "size") else 11
         pad, step = 6, int(size * 1.3)
