@@ -89,16 +89,17 @@
   <actuator>
     <!-- Velocity servos, ctrl in rad/s (wheel speed V / r). The numbers are the ones
          VehicleParams derives for this vehicle (servo_gain, servo_torque_limit):
-         kv = J_eff / (0.35 dt) = (I_w + m r^2 / 2) / 0.7 ms = 14.0875 / 0.0007 = 20125 N m s/rad:
-         a steady turn needs wheel torque (centripetal force at the CoM, behind the axle) and a
-         velocity servo gives it through a speed error torque / kv; path errors fall as 1/kv
-         (0.04% here, 3.7% at kv = 200). forcerange = 0.5 mu_0 N_w r = 0.5 * 1 * 817.5 N * 0.35 m
-         = 143.0625 N m: half the wheel's traction on a dry floor, so a start at the limit does
-         not spin the wheels. ctrlrange +-30 rad/s = +-10.5 m/s at r = 0.35 m, twice the
-         paper's largest speed (5 m/s). -->
-    <velocity name="left_wheel_motor" joint="left_wheel_joint" kv="20125"
+         kv = 0.4 J_eff / dt = 0.4 (I_w + m r^2 / 2) / 2 ms = 0.4 * 14.0875 / 0.002 = 2817.5
+         N m s/rad: the stiffest speed loop (time constant 2.5 steps) whose force estimate
+         MuJoCo can clamp without breaking its implicit step (a stiffer servo chatters at the
+         torque limit on a ramp). A steady turn needs wheel torque (centripetal force at the CoM,
+         behind the axle), given through a speed error torque / kv: path errors fall as 1/kv.
+         forcerange = 0.5 mu_0 N_w r = 0.5 * 1 * 817.5 N * 0.35 m = 143.0625 N m: half the
+         wheel's traction on a dry floor, so a start at the limit does not spin the wheels.
+         ctrlrange +-30 rad/s = +-10.5 m/s at r = 0.35 m, twice the paper's largest speed. -->
+    <velocity name="left_wheel_motor" joint="left_wheel_joint" kv="2817.5"
               forcerange="-143.0625 143.0625" ctrlrange="-30 30"/>
-    <velocity name="right_wheel_motor" joint="right_wheel_joint" kv="20125"
+    <velocity name="right_wheel_motor" joint="right_wheel_joint" kv="2817.5"
               forcerange="-143.0625 143.0625" ctrlrange="-30 30"/>
   </actuator>
 

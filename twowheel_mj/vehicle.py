@@ -52,8 +52,11 @@ __all__ = [
 GRAVITY = 9.81
 """Magnitude of gravity in ``models/scene.xml`` (m/s^2), for the derived servo numbers."""
 
-SERVO_STEPS = 0.35
-"""Derived speed-loop time constant J_eff / kv in physics timesteps (see `servo_gain`)."""
+SERVO_SHARE = 0.4
+"""Derived servo gain kv as a share of J_eff / timestep (see `VehicleParams.servo_gain`)."""
+
+RAMP_CLAMP_SHARE = 0.2
+"""Most of the torque limit one ramp step may move the servo's force estimate by."""
 
 TRACTION_SHARE = 0.5
 """Derived torque limit as a share of the wheel's static traction torque mu_0 N_w r."""
@@ -388,18 +391,32 @@ class VehicleParams:
 
     @property
     def servo_gain(self) -> float:
-        """kv (N m s/rad): ``actuator_kv``, or derived as J_eff / (SERVO_STEPS * timestep).
+        """kv (N m s/rad): ``actuator_kv``, or derived as SERVO_SHARE J_eff / timestep.
 
         J_eff = I_w + m r^2 / 2 is the inertia a wheel's servo drives on the ground (its own spin
-        and half the vehicle's mass at radius r), and J_eff / kv is the speed loop's time
-        constant. SERVO_STEPS = 0.35: the paper vehicle's loop (0.7 ms at the 2 ms step, measured
-        to hold path errors to 0.04%, docs/contact_model.md) for every vehicle: the error of
-        the servo's compliance, r^2 d m V_P / (2 L^2 kv), then scales with the timestep alone.
+        and half the vehicle's mass at radius r); J_eff / kv is the speed loop's time constant,
+        here 1 / SERVO_SHARE = 2.5 timesteps. A stiffer loop is what MuJoCo's clamp cannot
+        follow: it clamps the servo's force *estimate* kv (ctrl - qvel) to the torque limit
+        before the implicit step, and a ramp moves ctrl by max_accel dt / r per step, so the
+        estimate jumps by kv max_accel dt / r. With the paper vehicle's former kv = 2e4 that
+        is 205 N m per step at 1.78 m/s^2, past its 143 N m limit: the clamp breaks the implicit
+        linearisation and the servos chatter at +-limit every other step (measured: both wheels
+        at +-143 N m in anti-phase, a 2.7 mrad heading drift over a 5 m straight). At this gain
+        the jump is at most 0.2 of the limit (`max_ramp_accel`). The cost is compliance: the
+        turn's steady torque needs a speed error torque / kv, r^2 d m V_P / (2 L^2 kv).
         """
         if self.actuator_kv is not None:
             return float(self.actuator_kv)
         inertia = self.wheel_spin_inertia + self.total_mass * self.wheel_radius**2 / 2
-        return inertia / SERVO_STEPS / self.timestep
+        return SERVO_SHARE * inertia / self.timestep
+
+    @property
+    def max_ramp_accel(self) -> float:
+        """Largest ramp acceleration (m/s^2) whose per-step command change keeps the servo's
+        force estimate within RAMP_CLAMP_SHARE of the torque limit: kv a dt / r <= 0.2 torque
+        (see `servo_gain`)."""
+        return (RAMP_CLAMP_SHARE * self.servo_torque_limit * self.wheel_radius
+                / (self.servo_gain * self.timestep))  # fmt: skip
 
     @property
     def servo_torque_limit(self) -> float:
@@ -428,7 +445,7 @@ class VehicleParams:
         straight = torque / (r * (self.total_mass / 2 + spin_mass))
         spin = torque / (r * (self.yaw_inertia / (2 * self.half_width**2) + spin_mass))
         grip = self.friction * GRAVITY * (1.0 - self.caster_weight_share)
-        return ACCEL_SHARE * min(straight, spin, grip)
+        return min(ACCEL_SHARE * min(straight, spin, grip), self.max_ramp_accel)
 
     @classmethod
     def from_dict(cls, data: object) -> VehicleParams:
