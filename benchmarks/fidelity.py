@@ -125,7 +125,7 @@ def main() -> None:
         program = Program((Segment(-wheel, wheel, duration),), half_width=geometry.half_width)
         trajectory = simulate(program, vehicle=vehicle)
         steady = analysis.steady_state(trajectory, -wheel, wheel)
-        window = trajectory.t >= steady.window[0]
+        window = (trajectory.t >= steady.window[0]) & (trajectory.t <= steady.window[1])
         xy, theta = trajectory.pose[window, :2], trajectory.theta[window]
         turns = abs(theta[-1] - theta[0]) / (2 * math.pi)
         drift = float(np.max(np.linalg.norm(xy - xy[0], axis=1)))

@@ -45,6 +45,7 @@ __all__ = [
     "ControllerSource",
     "Recording",
     "Schedule",
+    "ServoFeedforward",
     "SimulationError",
     "SingleEngine",
     "build_trajectory",
@@ -314,6 +315,48 @@ class _LiftCheck:
         )
 
 
+class ServoFeedforward:
+    """The wheel servos' load feedforward: the steady torque of the commanded motion.
+
+    A velocity servo makes torque only from a speed error, torque / kv, and a steady turn needs
+    torque: the centre of mass sits d behind the axle, so its centripetal acceleration
+    omega^2 (d, R) (body frame, P at the origin, centre of rotation at (0, R)) has a forward
+    part, and the lateral force at the axle turns it about the CoM unless the wheels push
+    differently. Rigid-body statics with a frictionless caster give the wheels' forward forces
+
+        F_L + F_R = m omega^2 d,    L (F_R - F_L) = -d m omega^2 R = -d m V_P omega
+
+    so F_L,R = (m d / 2) (omega^2 +- V_P omega / L), from eqs. (5)-(7) of the commanded speeds.
+    The servo is sent ctrl + r F / kv (rad/s): the speed plus the error that makes the torque.
+    Exact for steady rolling without slip; accelerations and slip are left to the loop.
+
+    Args:
+      vehicle: its compiled geometry (m, d, r, L) and servo gain (read from the model).
+      enabled: False gives the plain velocity servo (the commands unchanged).
+    """
+
+    def __init__(self, vehicle: Vehicle, *, enabled: bool = True):
+        g = vehicle.geometry
+        kv = float(vehicle.model.actuator_gainprm[vehicle.index.left_motor, 0])
+        self.enabled = enabled
+        self._r, self._length = g.wheel_radius, g.half_width
+        self._md = g.total_mass * -g.com_offset  # m d, d > 0 behind the axle (kg m)
+        self._gain = g.wheel_radius / kv  # servo command per unit wheel force (r / kv)
+
+    def __call__(self, ctrl: np.ndarray) -> np.ndarray:
+        """Servo commands (rad/s) for wheel-speed commands ``ctrl`` (rad/s), shape (..., 2)."""
+        if not self.enabled:
+            return ctrl
+        ctrl = np.asarray(ctrl, dtype=float)
+        v_left, v_right = ctrl[..., 0] * self._r, ctrl[..., 1] * self._r
+        speed = 0.5 * (v_left + v_right)
+        rate = (v_right - v_left) / (2.0 * self._length)
+        half = 0.5 * self._md * self._gain
+        common, differential = half * rate * rate, half * speed * rate / self._length
+        return np.stack([ctrl[..., 0] + common + differential,
+                         ctrl[..., 1] + common - differential], axis=-1)  # fmt: skip
+
+
 class SingleEngine:
     """One simulation on one ``MjData``; a fault raises `SimulationError`.
 
@@ -330,6 +373,7 @@ class SingleEngine:
         self.data = mujoco.MjData(self.model)
         self._faults = _LiftCheck(vehicle, max_wheel_lift)
         self._motors = [vehicle.index.left_motor, vehicle.index.right_motor]
+        self._servo = ServoFeedforward(vehicle, enabled=vehicle.params.servo_feedforward)
         self.sensordata = self.data.sensordata
         self.active = True
 
@@ -370,7 +414,8 @@ class SingleEngine:
         mujoco.mj_forward(model, data)
 
     def set_ctrl(self, ctrl: np.ndarray) -> None:
-        self.data.ctrl[self._motors] = ctrl
+        """Command wheel speeds ``ctrl`` (left, right) (rad/s) through the servo model."""
+        self.data.ctrl[self._motors] = self._servo(ctrl)
 
     def step(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.data, nstep=nstep)
@@ -421,6 +466,7 @@ class BatchEngine:
         self.sensordata = self.batch.bind("sensordata")
         self._ctrl = self.batch.bind("ctrl")
         self._motors = [first.index.left_motor, first.index.right_motor]
+        self._servos = [ServoFeedforward(v, enabled=v.params.servo_feedforward) for v in vehicles]
         self._quat = first.sensor_slices()["axle_quat"]
         self._progress = progress
         self._dt = float(first.model.opt.timestep)
@@ -482,7 +528,9 @@ class BatchEngine:
         return self._step
 
     def set_ctrl(self, ctrl: np.ndarray) -> None:
-        self._ctrl[:, self._motors] = ctrl
+        """Command wheel speeds ``ctrl`` (nsim, 2) (rad/s), each through its servo model."""
+        self._ctrl[:, self._motors] = [servo(c) for servo, c in zip(self._servos, ctrl,
+                                                                    strict=True)]  # fmt: skip
 
     def step(self, nstep: int) -> None:
         self._call(self.batch.step, (self._step + nstep) * self._dt, nstep=nstep)

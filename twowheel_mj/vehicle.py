@@ -181,6 +181,11 @@ class VehicleParams:
         torque_limit: Motor torque limit (N m). None (default): derived, see
             `servo_torque_limit`: half of what the wheel's traction can pass, so a start at the
             limit does not spin the wheels.
+        servo_feedforward: True (default): the wheel servos add the steady load torque of the
+            commanded motion to their command, ctrl + r F / kv (`twowheel_mj.stepping.
+            ServoFeedforward`), as a motor controller with a load model does, so a steady turn
+            needs no speed error; False: a plain velocity servo, whose compliance
+            r^2 d m V_P / (2 L^2 kv) bends every turn (docs/slip_study.md).
         max_accel: Default acceleration limit of each wheel's contact point (m/s^2) for the
             ramp motion profile (`twowheel_mj.profiles`). None (default): derived, see
             `accel_limit`.
@@ -217,6 +222,7 @@ class VehicleParams:
     actuator_kv: float | None = None
     torque_limit: float | None = None
     max_accel: float | None = None
+    servo_feedforward: bool = True
     max_wheel_speed: float = 30.0
     timestep: float = 0.002
     integrator: Integrator = "implicitfast"
@@ -263,6 +269,12 @@ class VehicleParams:
             f"strictly between the axle (0) and the caster ({self.caster_offset}) m",
         )
         _choice("caster_kind", self.caster_kind, _CASTER_KINDS)
+        _require(
+            isinstance(self.servo_feedforward, bool),
+            "servo_feedforward",
+            self.servo_feedforward,
+            "True or False",
+        )
         _require(
             _is_number(self.friction) and 0 < self.friction <= _MAX_FRICTION,
             "friction",
