@@ -123,7 +123,7 @@ def test_trajectory_round_trip_keeps_odometry(vehicle, tmp_path) -> None:
     [
         ({"left_wheel_radius": 0.0}, "left_wheel_radius must be a finite number > 0 m"),
         ({"half_width": math.nan}, "half_width must be a finite number"),
-        ({"ticks_per_rev": 0}, "ticks_per_rev must be an integer >= 1 or None"),
+        ({"ticks_per_rev": 0}, "ticks_per_rev must be an integer >= 1, got 0"),
         ({"ticks_per_rev": 10.5}, "ticks_per_rev must be an integer"),
         ({"noise_std": -1.0}, "noise_std must be a finite number >= 0 rad"),
     ],

@@ -44,8 +44,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from twowheel_mj._validate import finite_array, finite_number
 from twowheel_mj.closed_loop import simulate_closed_loop
+from twowheel_mj.inputs import finite_array, finite_number, integer
 from twowheel_mj.odometry import OdometryParams
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.trajectory import Trajectory
@@ -168,8 +168,7 @@ def run_umbmark(
       seed: first encoder-noise seed; run i uses seed + i.
     """
     side = _side(side)
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-        raise ValueError(f"runs must be an integer >= 1, got {runs!r}")
+    runs = integer("runs", runs, minimum=1)
     errors: dict[str, list[np.ndarray]] = {"cw": [], "ccw": []}
     trajectories = []
     for direction in ("cw", "ccw"):

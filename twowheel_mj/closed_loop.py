@@ -50,7 +50,7 @@ from typing import Literal
 
 import numpy as np
 
-from twowheel_mj._validate import finite_number
+from twowheel_mj.inputs import finite_number
 from twowheel_mj.odometry import Encoders, Odometry, OdometryParams
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import check_program, simulate_controlled

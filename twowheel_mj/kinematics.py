@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from twowheel_mj._validate import finite_array, positive_array
+from twowheel_mj.inputs import finite_array, positive_array
 
 ArrayLike = npt.ArrayLike
 

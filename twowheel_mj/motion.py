@@ -19,7 +19,7 @@ import enum
 import numpy as np
 import numpy.typing as npt
 
-from twowheel_mj._validate import finite_array, finite_number
+from twowheel_mj.inputs import finite_array, finite_number
 
 __all__ = ["DEFAULT_TOL", "MotionType", "classify", "classify_array"]
 

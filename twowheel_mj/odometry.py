@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from twowheel_mj._validate import finite_array, finite_number
+from twowheel_mj.inputs import finite_array, finite_number, integer
 
 __all__ = [
     "EXACT_MIN_TURN",
@@ -93,11 +93,8 @@ class OdometryParams:
         ):
             value = finite_number(name, getattr(self, name), unit, minimum=0.0, strict=True)
             object.__setattr__(self, name, value)
-        ticks = self.ticks_per_rev
-        if ticks is not None and (
-            isinstance(ticks, bool) or not isinstance(ticks, int | np.integer) or ticks < 1
-        ):
-            raise ValueError(f"ticks_per_rev must be an integer >= 1 or None, got {ticks!r}")
+        if self.ticks_per_rev is not None:  # None: exact angles
+            integer("ticks_per_rev", self.ticks_per_rev, minimum=1)
         noise = finite_number("noise_std", self.noise_std, "rad", minimum=0.0)
         object.__setattr__(self, "noise_std", noise)
 

@@ -25,17 +25,19 @@ swept angle (> 0). Every error names the offending entry, e.g. ``segments[2].rad
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from twowheel_mj._resources import programs_dir
+from twowheel_mj.inputs import finite_number, positive, read_json_file, require
 from twowheel_mj.segments import PAPER_HALF_WIDTH, Program, Segment
 
 __all__ = [
     "BUILTIN_PROGRAMS",
+    "MAX_PROGRAM_DURATION",
+    "MAX_SEGMENTS",
     "bowtie",
     "load_program",
     "program_from_dict",
@@ -45,6 +47,16 @@ __all__ = [
 ]
 
 BUILTIN_PROGRAMS = ("stadium", "bowtie")
+
+MAX_SEGMENTS = 10_000
+"""Most segments a program file may hold. A hand-written program has tens (the paper's two have
+6 and 10); planning is a Python loop per segment, so 10^4 plan in well under a second while 10^6
+took minutes before any physics ran."""
+
+MAX_PROGRAM_DURATION = 86_400.0
+"""Longest total duration of a program file (s): one day. The paper's programs last about 70 s;
+a day is 4.3e7 physics steps at the default 2 ms timestep (hours of CPU), beyond any experiment
+here, while a typo (1e9 s for 1 s) is refused at once, naming the limit."""
 
 # kind -> (required fields besides the angle, optional fields, takes an angle)
 _KINDS: dict[str, tuple[tuple[str, ...], tuple[str, ...], bool]] = {
@@ -64,10 +76,8 @@ def _angle(entry: Mapping[str, Any], where: str) -> float:
     if has_rad == has_deg:
         raise ValueError(f"{where} needs exactly one of 'angle' (rad) or 'angle_deg' (deg)")
     key = "angle" if has_rad else "angle_deg"
-    value = entry[key]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{where}.{key} must be a finite number, got {value!r}")
-    return float(value) if has_rad else math.radians(value)
+    value = finite_number(f"{where}.{key}", entry[key], "rad" if has_rad else "deg")
+    return value if has_rad else math.radians(value)
 
 
 def _segment(entry: Any, index: int, half_width: float) -> Segment:
@@ -119,7 +129,8 @@ def program_from_dict(data: Any, *, half_width: float | None = None) -> Program:
         Geometric segments (arc, spin, ...) are resolved into wheel speeds for this L.
 
     Raises:
-      ValueError: naming the first malformed entry.
+      ValueError: naming the first malformed entry; more than `MAX_SEGMENTS` segments, or a total
+        duration beyond `MAX_PROGRAM_DURATION`.
     """
     if not isinstance(data, Mapping):
         raise ValueError(f"a program must be a JSON object, got {type(data).__name__}")
@@ -131,30 +142,30 @@ def program_from_dict(data: Any, *, half_width: float | None = None) -> Program:
     segments = data["segments"]
     if not isinstance(segments, list) or not segments:
         raise ValueError(f"segments must be a non-empty list, got {segments!r}")
+    if len(segments) > MAX_SEGMENTS:
+        raise ValueError(
+            f"segments has {len(segments)} entries, more than MAX_SEGMENTS = {MAX_SEGMENTS}"
+        )
     length = data.get("half_width", PAPER_HALF_WIDTH) if half_width is None else half_width
     for name in ("name", "description"):
         if not isinstance(data.get(name, ""), str):
             raise ValueError(f"{name} must be a string, got {data[name]!r}")
     pose0 = data.get("pose0", [0.0, 0.0, 0.0])
-    if (
-        not isinstance(pose0, list | tuple)
-        or len(pose0) != 3
-        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in pose0)
-    ):
-        raise ValueError(f"pose0 must be [x, y, theta] (m, m, rad), got {pose0!r}")
-    if (
-        isinstance(length, bool)
-        or not isinstance(length, int | float)
-        or not (math.isfinite(length) and length > 0)
-    ):
-        raise ValueError(f"half_width must be a finite number > 0 m, got {length!r}")
-    return Program(
-        segments=tuple(_segment(entry, i, float(length)) for i, entry in enumerate(segments)),
-        half_width=float(length),
-        pose0=tuple(float(v) for v in pose0),
+    require(isinstance(pose0, list | tuple) and len(pose0) == 3, "pose0", pose0, "[x, y, theta]")
+    length = positive("half_width", length, "m")
+    program = Program(
+        segments=tuple(_segment(entry, i, length) for i, entry in enumerate(segments)),
+        half_width=length,
+        pose0=tuple(pose0),  # Program checks each number
         name=data.get("name", ""),
         description=data.get("description", ""),
     )
+    if program.duration > MAX_PROGRAM_DURATION:
+        raise ValueError(
+            f"the program lasts {program.duration:.4g} s, more than MAX_PROGRAM_DURATION = "
+            f"{MAX_PROGRAM_DURATION:g} s"
+        )
+    return program
 
 
 def program_to_dict(program: Program) -> dict[str, Any]:
@@ -180,21 +191,15 @@ def program_to_dict(program: Program) -> dict[str, Any]:
 def load_program(path: str | Path, *, half_width: float | None = None) -> Program:
     """Read and validate a JSON program file.
 
+    Only a regular file of at most `twowheel_mj.inputs.MAX_INPUT_FILE_BYTES` is read; the
+    program may have at most `MAX_SEGMENTS` segments and last at most `MAX_PROGRAM_DURATION`.
+
     Raises:
-      ValueError: for a missing or unreadable file, malformed JSON or a malformed program; the
-        message names the file and the entry.
+      ValueError: for a missing, unreadable, special or too large file, malformed JSON or a
+        malformed program; the message names the file and the entry.
     """
     file = Path(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"program file {str(file)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ValueError(f"program file {str(file)!r} cannot be read: {error}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ValueError(f"program file {str(file)!r} is not valid JSON: {error}") from None
+    data = read_json_file(file, what="program file")
     try:
         return program_from_dict(data, half_width=half_width)
     except ValueError as error:

@@ -17,13 +17,19 @@ import math
 import numpy as np
 
 from twowheel_mj import kinematics
-from twowheel_mj._validate import finite_number
+from twowheel_mj.inputs import finite_number
 from twowheel_mj.motion import MotionType, classify
 
 __all__ = ["KinematicTrajectory", "Program", "Segment"]
 
 PAPER_HALF_WIDTH = 1.8
 """L used by every simulation of the paper (Section IV.A), m."""
+
+MAX_SAMPLES = 2 * 10**6
+"""Most samples `Program.sample` makes: about 0.4 GB at its peak and 2-3 s (10^7 samples
+measured 1.9 GB and 12 s, with the pose's temporaries). Videos sample the plan at 0.05 s, so a
+day-long program (`twowheel_mj.programs.MAX_PROGRAM_DURATION`) is 1.7e6 samples; dt = 1e-12 s
+would have asked for 10^12 and run out of memory."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -292,10 +298,19 @@ class Program:
 
         Args:
           dt: sample interval (s), > 0.
+
+        Raises:
+          ValueError: ``dt`` not a finite number > 0, or more than `MAX_SAMPLES` samples.
         """
         dt = finite_number("dt", dt, "s", minimum=0.0, strict=True)
         total = self.duration
-        count = int(math.floor(total / dt + 1e-9)) + 1
+        ratio = total / dt  # may be inf (1e300 s / 1e-300 s)
+        if ratio + 1 > MAX_SAMPLES:
+            raise ValueError(
+                f"dt = {dt:g} s samples the {total:.4g} s program at {ratio + 1:.3g} times, more "
+                f"than MAX_SAMPLES = {MAX_SAMPLES:.0e}; use dt >= {total / (MAX_SAMPLES - 1):.3g} s"
+            )
+        count = int(math.floor(ratio + 1e-9)) + 1
         t = np.arange(count) * dt
         if total - t[-1] > 1e-9 * max(1.0, total):
             t = np.append(t, total)

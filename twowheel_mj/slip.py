@@ -34,7 +34,7 @@ import math
 import numpy as np
 
 from twowheel_mj import analysis, kinematics
-from twowheel_mj._validate import finite_array, finite_number
+from twowheel_mj.inputs import finite_array, finite_number
 from twowheel_mj.trajectory import Trajectory
 
 __all__ = [

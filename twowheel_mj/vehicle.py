@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from twowheel_mj._resources import models_dir
+from twowheel_mj.inputs import choice, finite_number, is_number, positive, require
 
 __all__ = [
     "AXLE_SITE",
@@ -98,23 +99,6 @@ _MIN_TIMESTEP = 1e-6
 # Largest friction coefficient: rubber on dry concrete is ~1, racing tyres ~1.7; a mu of 1e308
 # made the contact solver diverge.
 _MAX_FRICTION = 10.0
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _require(ok: bool, name: str, value: object, expected: str) -> None:
-    if not ok:
-        raise ValueError(f"{name} must be {expected}, got {value!r}")
-
-
-def _positive(name: str, value: object, unit: str) -> None:
-    _require(_is_number(value) and value > 0, name, value, f"a finite number > 0 {unit}".rstrip())
-
-
-def _choice(name: str, value: object, options: tuple[str, ...]) -> None:
-    _require(value in options, name, value, "one of " + ", ".join(repr(o) for o in options))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -206,64 +190,49 @@ class VehicleParams:
         Raises:
             ValueError: One line naming the field, the value and what was expected.
         """
-        _positive("half_width", self.half_width, "m")
-        _positive("wheel_radius", self.wheel_radius, "m")
-        _positive("wheel_width", self.wheel_width, "m")
-        _require(
+        positive("half_width", self.half_width, "m")
+        positive("wheel_radius", self.wheel_radius, "m")
+        positive("wheel_width", self.wheel_width, "m")
+        require(
             self.wheel_width < 2 * self.half_width,
             "wheel_width",
             self.wheel_width,
             f"< 2 * half_width = {2 * self.half_width} m (the wheels would overlap)",
         )
-        _positive("chassis_mass", self.chassis_mass, "kg")
-        _positive("wheel_mass", self.wheel_mass, "kg")
-        _positive("com_height", self.com_height, "m")
-        _require(
-            _is_number(self.caster_offset) and self.caster_offset != 0,
+        positive("chassis_mass", self.chassis_mass, "kg")
+        positive("wheel_mass", self.wheel_mass, "kg")
+        positive("com_height", self.com_height, "m")
+        require(
+            is_number(self.caster_offset) and self.caster_offset != 0,
             "caster_offset",
             self.caster_offset,
             "a finite nonzero number (m, + ahead of the axle)",
         )
-        _positive("caster_radius", self.caster_radius, "m")
-        _require(
+        positive("caster_radius", self.caster_radius, "m")
+        require(
             self.caster_radius <= self.wheel_radius,
             "caster_radius",
             self.caster_radius,
             f"<= wheel_radius = {self.wheel_radius} m",
         )
-        _require(
-            _is_number(self.com_offset) and 0 < self.com_offset / self.caster_offset < 1,
+        require(
+            is_number(self.com_offset) and 0 < self.com_offset / self.caster_offset < 1,
             "com_offset",
             self.com_offset,
             f"strictly between the axle (0) and the caster ({self.caster_offset}) m",
         )
-        _choice("caster_kind", self.caster_kind, _CASTER_KINDS)
-        _require(
-            _is_number(self.friction) and 0 < self.friction <= _MAX_FRICTION,
-            "friction",
-            self.friction,
-            f"a finite number in (0, {_MAX_FRICTION:g}]",
-        )
-        _choice("cone", self.cone, tuple(_CONES))
-        _require(
-            _is_number(self.impratio) and self.impratio >= 1,
-            "impratio",
-            self.impratio,
-            "a finite number >= 1",
-        )
-        _choice("wheel_geom", self.wheel_geom, _WHEEL_GEOMS)
-        _positive("actuator_kv", self.actuator_kv, "N m s/rad")
-        _positive("torque_limit", self.torque_limit, "N m")
-        _positive("max_wheel_speed", self.max_wheel_speed, "rad/s")
-        _require(
-            _is_number(self.timestep) and _MIN_TIMESTEP <= self.timestep <= _MAX_TIMESTEP,
-            "timestep",
-            self.timestep,
-            f"a finite number in [{_MIN_TIMESTEP:g}, {_MAX_TIMESTEP}] s",
-        )
-        _choice("integrator", self.integrator, tuple(_INTEGRATORS))
+        choice("caster_kind", self.caster_kind, _CASTER_KINDS)
+        finite_number("friction", self.friction, minimum=0, maximum=_MAX_FRICTION, strict=True)
+        choice("cone", self.cone, tuple(_CONES))
+        finite_number("impratio", self.impratio, minimum=1)
+        choice("wheel_geom", self.wheel_geom, _WHEEL_GEOMS)
+        positive("actuator_kv", self.actuator_kv, "N m s/rad")
+        positive("torque_limit", self.torque_limit, "N m")
+        positive("max_wheel_speed", self.max_wheel_speed, "rad/s")
+        finite_number("timestep", self.timestep, "s", minimum=_MIN_TIMESTEP, maximum=_MAX_TIMESTEP)
+        choice("integrator", self.integrator, tuple(_INTEGRATORS))
         spin_inertia = self.wheel_mass * self.wheel_radius**2 / 2
-        _require(
+        require(
             self.integrator.startswith("implicit")
             or self.actuator_kv * self.timestep < spin_inertia,
             "integrator",
@@ -271,24 +240,24 @@ class VehicleParams:
             f"'implicitfast' or 'implicit' when actuator_kv * timestep >= wheel spin inertia "
             f"{spin_inertia:.3g} kg m^2 (explicit integration of the servo damping diverges)",
         )
-        _require(
+        require(
             isinstance(self.solref, tuple)
             and len(self.solref) == 2
-            and all(_is_number(v) and v > 0 for v in self.solref),
+            and all(is_number(v) and v > 0 for v in self.solref),
             "solref",
             self.solref,
             "a tuple (timeconst s, dampratio) of two finite numbers > 0",
         )
-        _require(
+        require(
             self.solref[0] >= 2 * self.timestep,
             "solref",
             self.solref,
             f"timeconst >= 2 * timestep = {2 * self.timestep} s (MuJoCo would clamp it)",
         )
-        _require(
+        require(
             isinstance(self.solimp, tuple)
             and len(self.solimp) == 3
-            and all(_is_number(v) for v in self.solimp)
+            and all(is_number(v) for v in self.solimp)
             and 0 < self.solimp[0] <= self.solimp[1] < 1
             and self.solimp[2] > 0,
             "solimp",
@@ -296,13 +265,8 @@ class VehicleParams:
             "a tuple (dmin, dmax, width m) with 0 < dmin <= dmax < 1 and width > 0",
         )
         for name in ("left_wheel_radius_scale", "right_wheel_radius_scale"):
-            value = getattr(self, name)
-            _require(
-                _is_number(value) and 0.5 <= value <= 2.0,
-                name,
-                value,
-                "a finite number in [0.5, 2] (built radius / wheel_radius)",
-            )
+            finite_number(name, getattr(self, name), "(built radius / wheel_radius)",
+                          minimum=0.5, maximum=2.0)  # fmt: skip
 
     @classmethod
     def paper(cls) -> VehicleParams:

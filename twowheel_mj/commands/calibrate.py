@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     import dataclasses
 
     from twowheel_mj import calibration
-    from twowheel_mj._validate import finite_number
+    from twowheel_mj.inputs import finite_number
     from twowheel_mj.odometry import OdometryParams
     from twowheel_mj.vehicle import Vehicle
 
