@@ -55,7 +55,7 @@ from pathlib import Path
 
 import pytest
 
-from twowheel_mj import calibration, kinematics, programs, render, sweep
+from twowheel_mj import calibration, kinematics, outputs, programs, render, sweep
 from twowheel_mj.cli import COMMAND_MODULES, main
 from twowheel_mj.closed_loop import simulate_closed_loop
 from twowheel_mj.motion import classify, classify_array
@@ -886,12 +886,10 @@ def test_sweep_interrupted_before_any_row_finished_writes_no_csv(monkeypatch, wo
 
 
 def test_sweep_interrupted_while_writing_the_csv_leaves_no_file(monkeypatch, workdir, capfd):
-    import twowheel_mj.trajectory as trajectory_module
-
     def interrupted_replace(source, target):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(trajectory_module.os, "replace", interrupted_replace)
+    monkeypatch.setattr(outputs.os, "replace", interrupted_replace)
     before = snapshot(workdir)
     status, out, err = run_cli([*_SWEEP, "-o", "out.csv"], capfd)
     assert status == 130 and err == "twowheel-mj: interrupted\n"

@@ -108,11 +108,11 @@ def test_path_frames_count_the_segments(gl, vehicle):
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"width": 161}, "width must be an even whole number"),
-        ({"height": 0}, "height must be an even"),
-        ({"fps": 0}, r"fps must be a number in \[1, 240\] frames/s"),
+        ({"width": 161}, "width must be an even number of pixels, got 161"),
+        ({"height": 0}, "height must be an integer >= 16 px, got 0"),
+        ({"fps": 0}, r"fps must be a finite number in \[1, 240\] frames/s"),
         ({"speed": float("nan")}, "speed must be"),
-        ({"camera": "side"}, "camera must be one of track, top"),
+        ({"camera": "side"}, "camera must be one of 'track', 'top'"),
         ({"duration": -1.0}, "duration must be"),
     ],
 )

@@ -146,7 +146,7 @@ def test_cli_reads_a_json_grid(tmp_path, capsys):
         (["--grid", "speed=1:2:x"], "must be start:stop:count"),
         (["--grid", "v_right=20"], "beyond the wheel servo range"),
         ([], "give the grid"),
-        (["--file", "missing.json"], "No such file"),
+        (["--file", "missing.json"], "grid file 'missing.json' does not exist"),
     ],
 )
 def test_cli_bad_input_exits_2_with_one_line(argv, message, capsys, tmp_path, monkeypatch):

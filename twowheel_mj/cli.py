@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 from collections.abc import Sequence
 
@@ -31,7 +32,17 @@ class UsageError(Exception):
     """A command-line usage error (argparse's), reported as one line with exit status 2."""
 
 
+# argparse's own pattern (-1, -.5) misses the exponent form: "-1e-3" was taken for an option, and
+# "classify 1 -1e-3" refused as a missing argument. -inf and -nan parse too (and are refused by
+# the value checks, naming the input).
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
     def error(self, message: str) -> None:  # one line, no usage block
         raise UsageError(f"{self.prog}: error: {message} (see --help)")
 
@@ -49,22 +60,44 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit status (0 ok, 2 bad input, 1 a failure of ours, 130 ^C)."""
+    """Run the CLI; returns the exit status (0 ok, 2 bad input, 130 Ctrl-C, 143 SIGTERM).
+
+    Whatever fails ends in exactly one line on stderr: notes the command made are printed after
+    it succeeds, or folded into that line.
+    """
+    from twowheel_mj.commands._common import take_notes
+    from twowheel_mj.outputs import Terminated, sigterm_raises
+
+    take_notes()  # none left from an earlier call in this process
+    command = PROG
     try:
-        args = build_parser().parse_args(argv)
-        return int(args.handler(args) or 0)
+        with sigterm_raises():
+            args = build_parser().parse_args(argv)
+            command = f"{PROG} {args.command}"
+            status = int(args.handler(args) or 0)
     except UsageError as error:
-        print(error, file=sys.stderr)
-        return 2
-    except (ValueError, FileNotFoundError, PermissionError, IsADirectoryError) as error:
-        command = " ".join(filter(None, [PROG, getattr(locals().get("args"), "command", None)]))
-        print(f"{command}: error: {error}", file=sys.stderr)
-        return 2
+        return _fail(str(error), 2)
+    except (ValueError, OSError) as error:
+        return _fail(f"{command}: error: {error}", 2)
     except KeyboardInterrupt as interrupt:
         # a command may say what it kept (e.g. the finished rows of a sweep) in ``note``
-        note = getattr(interrupt, "note", "")
-        print(f"{PROG}: interrupted" + (f"; {note}" if note else ""), file=sys.stderr)
-        return 130
+        kept = getattr(interrupt, "note", "")
+        what = "terminated" if isinstance(interrupt, Terminated) else "interrupted"
+        message = f"{PROG}: {what}" + (f"; {kept}" if kept else "")
+        return _fail(message, 143 if isinstance(interrupt, Terminated) else 130)
+    for line in take_notes():
+        print(f"note: {line}", file=sys.stderr)
+    return status
+
+
+def _fail(message: str, status: int) -> int:
+    """Print ``message`` and the notes as one stderr line; return ``status``."""
+    from twowheel_mj.commands._common import take_notes
+
+    text = " ".join([message, *(f"(note: {line})" for line in take_notes())])
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    print("; ".join(lines), file=sys.stderr)  # a message with lines of its own stays one line
+    return status
 
 
 if __name__ == "__main__":

@@ -31,14 +31,14 @@ import math
 import os
 import shutil
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from twowheel_mj import inputs, outputs
 from twowheel_mj.motion import classify_array
 from twowheel_mj.trajectory import Trajectory
 
@@ -55,6 +55,7 @@ __all__ = [
     "VideoOptions",
     "VideoRenderer",
     "add_video_options",
+    "check_frame_size",
     "gl_backend",
     "open_renderer",
     "render_video",
@@ -186,17 +187,7 @@ def open_renderer(model: mujoco.MjModel, width: int, height: int, *, max_geom: i
     """
     import mujoco
 
-    for name, value, limit in (
-        ("width", width, int(model.vis.global_.offwidth)),
-        ("height", height, int(model.vis.global_.offheight)),
-    ):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} must be a whole number of pixels >= 1, got {value!r}")
-        if value > limit:
-            raise ValueError(
-                f"{name} {value} px exceeds the offscreen framebuffer's {limit} px "
-                f"(models/scene.xml <global off{name}>); use {name} <= {limit}"
-            )
+    check_frame_size(model, width, height)
     _headless_default_context()
     try:
         return mujoco.Renderer(model, height, width, max_geom=max_geom)
@@ -206,6 +197,25 @@ def open_renderer(model: mujoco.MjModel, width: int, height: int, *, max_geom: i
             f"cannot open an OpenGL context with MUJOCO_GL={gl_backend()!r} ({detail}); install "
             "Mesa's EGL (e.g. apt install libegl1) or OSMesa (libosmesa6, then MUJOCO_GL=osmesa)"
         ) from None
+
+
+def check_frame_size(model: mujoco.MjModel, width: int, height: int) -> None:
+    """Refuse a frame size ``model``'s offscreen framebuffer cannot hold (before any work).
+
+    Raises:
+      ValueError: width or height not a whole number >= 1, or beyond the framebuffer (names
+        which, and the limit from ``models/scene.xml``).
+    """
+    for name, value, limit in (
+        ("width", width, int(model.vis.global_.offwidth)),
+        ("height", height, int(model.vis.global_.offheight)),
+    ):
+        inputs.integer(name, value, "px", minimum=1)
+        if value > limit:
+            raise ValueError(
+                f"{name} {value} px exceeds the offscreen framebuffer's {limit} px "
+                f"(models/scene.xml <global off{name}>); use {name} <= {limit}"
+            )
 
 
 # --- options -------------------------------------------------------------------------------------
@@ -241,43 +251,23 @@ class VideoOptions:
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 16 or value % 2:
-                raise ValueError(
-                    f"{name} must be an even whole number of pixels >= 16, got {value!r}"
-                )
-        if not _positive_number(self.fps) or not MIN_FPS <= self.fps <= MAX_FPS:
-            # ffmpeg's encoders take 1..240 frames/s; beyond, frame_times would ask for an
-            # absurd frame count (or ffmpeg fails after the whole run)
-            raise ValueError(
-                f"fps must be a number in [{MIN_FPS:g}, {MAX_FPS:g}] frames/s, got {self.fps!r}"
-            )
-        if not _positive_number(self.speed) or not MIN_SPEED <= self.speed <= MAX_SPEED:
-            raise ValueError(
-                f"speed must be a number in [{MIN_SPEED:g}, {MAX_SPEED:g}] (x real time), got "
-                f"{self.speed!r}"
-            )
-        if self.camera not in CAMERAS:
-            raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}")
-        if self.duration is not None and not _positive_number(self.duration):
-            raise ValueError(
-                f"duration must be a finite number > 0 s or None, got {self.duration!r}"
-            )
+            value = inputs.integer(name, getattr(self, name), "px", minimum=16)
+            inputs.require(value % 2 == 0, name, value, "an even number of pixels")
+        # ffmpeg's encoders take 1..240 frames/s; beyond, frame_times would ask for an absurd
+        # frame count (or ffmpeg fails after the whole run)
+        inputs.finite_number("fps", self.fps, "frames/s", minimum=MIN_FPS, maximum=MAX_FPS)
+        inputs.finite_number(
+            "speed", self.speed, "x real time", minimum=MIN_SPEED, maximum=MAX_SPEED
+        )
+        inputs.choice("camera", self.camera, CAMERAS)
+        if self.duration is not None:
+            inputs.positive("duration", self.duration, "s")
 
     def frame_times(self, end: float) -> np.ndarray:
         """Simulated time of every frame (s): 0, speed/fps, ... up to ``end`` (or `duration`)."""
         stop = end if self.duration is None else min(end, self.duration)
         step = self.speed / self.fps
         return np.arange(int(math.floor(stop / step + 1e-9)) + 1) * step
-
-
-def _positive_number(value: Any) -> bool:
-    return (
-        isinstance(value, int | float)
-        and not isinstance(value, bool)
-        and math.isfinite(value)
-        and value > 0
-    )
 
 
 def add_video_options(parser: argparse.ArgumentParser) -> None:
@@ -312,7 +302,7 @@ def video_options(args: argparse.Namespace) -> VideoOptions | None:
     Raises:
       ValueError: bad option values or video path (one line naming it).
     """
-    if not getattr(args, "video", None):
+    if getattr(args, "video", None) is None:
         return None
     check_video_path(args.video)
     return VideoOptions(
@@ -720,22 +710,14 @@ def _ffmpeg_ready() -> None:
 
 
 def check_video_path(path: str | Path) -> Path:
-    """``path`` as a Path after checking its suffix and folder (before any rendering).
+    """``path`` as a Path after checking it as `twowheel_mj.outputs.check_output_file` does, and
+    its suffix (before any rendering).
 
     Raises:
-      ValueError: suffix not .mp4/.gif, folder missing or not writable (names the path).
+      ValueError: suffix not .mp4/.gif, folder missing or not writable, a folder or a special
+        file (names the path).
     """
-    target = Path(path)
-    if target.suffix.lower() not in VIDEO_SUFFIXES:
-        raise ValueError(f"video file {str(target)!r} must end in {' or '.join(VIDEO_SUFFIXES)}")
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise ValueError(f"output folder {str(folder)!r} for {str(target)!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise ValueError(f"output folder {str(folder)!r} for {str(target)!r} is not writable")
-    if target.is_dir():
-        raise ValueError(f"video file {str(target)!r} is a folder")
-    return target
+    return outputs.check_output_file(path, what="video file", suffixes=VIDEO_SUFFIXES)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -793,30 +775,39 @@ def render_video(
     report = _progress_printer(target.name) if progress is True else (progress or None)
     _ffmpeg_ready()
     codec = "gif" if target.suffix.lower() == ".gif" else "h264"
-    handle, temporary = tempfile.mkstemp(
-        prefix=f".{target.stem}.", suffix=f".part{target.suffix.lower()}", dir=target.parent
-    )
-    os.close(handle)
     started = time.perf_counter()
-    try:
-        with VideoRenderer(trajectory, vehicle, program=program, options=options) as renderer:
-            shape = (options.height, options.width)
-            try:
-                with mediapy.VideoWriter(temporary, shape, codec=codec, fps=options.fps) as writer:
-                    for k, image in enumerate(renderer.frames(times)):
-                        writer.add_image(image)
-                        if report is not None:
-                            report(k + 1, len(times), time.perf_counter() - started)
-            except RuntimeError as error:  # mediapy's ffmpeg failures
-                raise RenderError(f"ffmpeg could not write {str(target)!r}: {error}") from None
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)  # mkstemp made it private; a video is not
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    with (
+        outputs.writing(target, what="video file") as temporary,
+        VideoRenderer(trajectory, vehicle, program=program, options=options) as renderer,
+    ):
+        shape = (options.height, options.width)
+        try:
+            with mediapy.VideoWriter(temporary, shape, codec=codec, fps=options.fps) as writer:
+                for k, image in enumerate(renderer.frames(times)):
+                    writer.add_image(image)
+                    if report is not None:
+                        report(k + 1, len(times), time.perf_counter() - started)
+        except RuntimeError as error:  # mediapy's ffmpeg failures
+            interrupt = _interrupt_behind(error)
+            if interrupt is not None:  # ffmpeg died of the same Ctrl-C or SIGTERM
+                raise interrupt from None
+            detail = "; ".join(line.strip() for line in str(error).splitlines() if line.strip())
+            raise RenderError(f"ffmpeg could not write {str(target)!r}: {detail}") from None
     return VideoInfo(target, len(times), float(options.fps), time.perf_counter() - started)
+
+
+def _interrupt_behind(error: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C (or SIGTERM, as `twowheel_mj.outputs.Terminated`) that ``error`` replaced.
+
+    A signal sent to the process group stops ffmpeg too; mediapy's writer, closing, then raises
+    a RuntimeError ("ffmpeg failed") over the KeyboardInterrupt it was unwinding from.
+    """
+    seen = error.__context__
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return seen
+        seen = seen.__context__
+    return None
 
 
 def _progress_printer(name: str) -> Callable[[int, int, float], None]:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -23,11 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from twowheel_mj import analysis, kinematics, plots, render
+from twowheel_mj import analysis, kinematics, outputs, plots, render
 from twowheel_mj.motion import MotionType, classify, classify_array
 from twowheel_mj.programs import BUILTIN_PROGRAMS, resolve_program
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.trajectory import atomic_write
 
 __all__ = [
     "CaseResult",
@@ -336,24 +334,6 @@ def run_path(vehicle, program: Program) -> PathResult:
 # --- the job -------------------------------------------------------------------------------------
 
 
-def check_out_dir(out: str | Path) -> Path:
-    """Create ``out`` if needed and check it is a writable folder.
-
-    Raises:
-      ValueError: names the folder and the problem.
-    """
-    folder = Path(out)
-    if folder.exists() and not folder.is_dir():
-        raise ValueError(f"--out {str(folder)!r} exists and is not a folder")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise ValueError(f"--out {str(folder)!r} cannot be created: {error.strerror}") from None
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise ValueError(f"--out {str(folder)!r} is not writable")
-    return folder
-
-
 def run_paper(
     out: str | Path,
     *,
@@ -373,13 +353,21 @@ def run_paper(
       The path of ``report.md``.
 
     Raises:
-      ValueError: ``out`` is not a writable folder (before anything runs).
+      ValueError: ``out`` is not a writable folder (before anything runs); a file cannot be
+        written (`twowheel_mj.outputs.OutputError`, e.g. a full disk). A folder this call
+        created is removed again if the job fails before writing into it.
       RenderError: no OpenGL context for the videos.
     """
+    with outputs.created_folder(out) as folder:
+        return _write_paper(folder, quick=quick, videos=videos, log=log)
+
+
+def _write_paper(
+    folder: Path, *, quick: bool, videos: bool, log: Callable[[str], None] | None
+) -> Path:
     from twowheel_mj.vehicle import Vehicle
 
     say = log or (lambda line: print(line, flush=True))
-    folder = check_out_dir(out)
     started = time.perf_counter()
     vehicle = Vehicle.build()
     geometry = vehicle.geometry
@@ -462,7 +450,7 @@ def run_paper(
     elapsed = time.perf_counter() - started
     text = _report(vehicle, cases, paths, figures, quick=quick, elapsed=elapsed)
     report = folder / "report.md"
-    atomic_write(report, text.encode())
+    outputs.atomic_write(report, text.encode())
     say(f"report   -> {report} ({elapsed:.1f} s in all)")
     return report
 

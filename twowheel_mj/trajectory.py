@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import io
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from twowheel_mj.outputs import atomic_write
 from twowheel_mj.segments import PoseColumns
 
+# atomic_write is re-exported: sweep.py imports it from here.
 __all__ = ["CSV_COLUMNS", "ODOMETRY_COLUMNS", "Trajectory", "atomic_write"]
 
 # First columns fixed by the CSV contract; the rest follow in this order.
@@ -182,54 +182,3 @@ class Trajectory(PoseColumns):
             timestep=float(meta["timestep"]),
             odometry=stack(*ODOMETRY_COLUMNS) if has_odometry else None,
         )
-
-
-def _read_umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-# Read once at import: os.umask can only be read by setting it, which would briefly change it
-# for every thread of the process.
-_UMASK = _read_umask()
-
-
-def check_output_file(path: str | Path) -> Path:
-    """Refuse, before any work, an output path that cannot be written (names the path).
-
-    Raises:
-      ValueError: the folder does not exist, or the path is a folder.
-    """
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise ValueError(f"output folder {str(folder)!r} for {str(target)!r} does not exist")
-    if target.is_dir():
-        raise ValueError(f"output file {str(target)!r} is a folder; give a file name")
-    return target
-
-
-def atomic_write(path: str | Path, payload: bytes) -> None:
-    """Write ``payload`` to a temporary file beside ``path``, then rename it into place.
-
-    An interrupted or failed write leaves no partial file at ``path``.
-
-    Raises:
-      ValueError: if the folder does not exist or is not writable (names the path).
-    """
-    target = check_output_file(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    try:
-        handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part",
-                                             dir=folder)  # fmt: skip
-    except OSError as error:
-        raise ValueError(f"cannot write {str(target)!r}: {error.strerror}") from None
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(payload)
-        os.chmod(temporary, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the usual mode
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise

@@ -11,6 +11,24 @@ import numpy as np
 
 PRESETS = ("paper", "indoor")
 
+_NOTES: list[str] = []
+
+
+def note(message: str) -> None:
+    """A remark on stderr about the run (e.g. that a program was re-planned).
+
+    `twowheel_mj.cli.main` prints the notes after the command succeeds, and folds them into the
+    one error line when it fails: stderr never holds a note and an error on two lines.
+    """
+    _NOTES.append(message)
+
+
+def take_notes() -> list[str]:
+    """The notes made since the last call, oldest first (and forget them)."""
+    notes = list(_NOTES)
+    _NOTES.clear()
+    return notes
+
 
 def add_vehicle_options(parser: argparse.ArgumentParser) -> None:
     """--vehicle PRESET and the few overrides a user reaches for first."""
@@ -53,6 +71,24 @@ def vehicle_params(args: argparse.Namespace):
             f"(time constant {params.solref[0]:g} s needs timestep <= {params.solref[0] / 2:g} s)"
         )
     return dataclasses.replace(params, **overrides) if overrides else params
+
+
+def check_outputs(args: argparse.Namespace, vehicle) -> None:
+    """Refuse every output a run command was asked for (``--csv``, ``--video`` and the video
+    options, the frame size against ``vehicle``'s framebuffer) before the run, so that a bad
+    last option cannot cost a finished first file.
+
+    Raises:
+      ValueError: one line naming the option's value.
+    """
+    from twowheel_mj.outputs import check_output_file
+    from twowheel_mj.render import check_frame_size, video_options
+
+    options = video_options(args)
+    if options is not None:
+        check_frame_size(vehicle.model, options.width, options.height)
+    if getattr(args, "csv", None) is not None:
+        check_output_file(args.csv)
 
 
 def jsonable(value: Any) -> Any:

@@ -6,8 +6,13 @@ import argparse
 
 import numpy as np
 
-from twowheel_mj.commands._common import add_vehicle_options, dumps, vehicle_params
-from twowheel_mj.render import add_video_options, video_from_args, video_options
+from twowheel_mj.commands._common import (
+    add_vehicle_options,
+    check_outputs,
+    dumps,
+    vehicle_params,
+)
+from twowheel_mj.render import add_video_options, video_from_args
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -33,12 +38,8 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj.vehicle import Vehicle
 
     motion = classify(args.vl, args.vr)
-    from twowheel_mj.trajectory import check_output_file
-
-    video_options(args)  # refuse a bad --video FILE or option before the run
-    if args.csv:
-        check_output_file(args.csv)
     vehicle = Vehicle.build(vehicle_params(args))
+    check_outputs(args, vehicle)
     segment = Segment(args.vl, args.vr, args.duration)
     if segment.duration <= 0:
         raise ValueError(f"duration must be > 0 s, got {args.duration!r}")
@@ -53,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     reached = bool(np.all(lag <= 0.01 * np.abs(trajectory.ctrl[window]) + 0.01))
     planned_end = program.waypoints()[-1]
     measured_end = trajectory.pose[-1]
-    if args.csv:
+    if args.csv is not None:
         trajectory.to_csv(args.csv)
     video_from_args(args, trajectory, vehicle=vehicle, program=program)
     result = {

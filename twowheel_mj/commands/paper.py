@@ -58,10 +58,11 @@ def type_table(length: float = PAPER_HALF_WIDTH) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from twowheel_mj import render  # sets MUJOCO_GL before mujoco is imported
-    from twowheel_mj.report import check_out_dir, run_paper
+    from twowheel_mj.outputs import check_output_folder
+    from twowheel_mj.report import run_paper
 
     del render
-    check_out_dir(args.out)  # a bad --out fails before anything runs
+    check_output_folder(args.out, what="--out")  # a bad --out fails before anything runs
     print(type_table())
     print()
     report = run_paper(args.out, quick=args.quick, videos=not args.no_video)

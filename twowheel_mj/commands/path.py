@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
 import numpy as np
 
-from twowheel_mj.commands._common import add_vehicle_options, dumps, vehicle_params
-from twowheel_mj.render import add_video_options, video_from_args, video_options
+from twowheel_mj.commands._common import (
+    add_vehicle_options,
+    check_outputs,
+    dumps,
+    note,
+    vehicle_params,
+)
+from twowheel_mj.render import add_video_options, video_from_args
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -41,22 +46,18 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj import analysis
     from twowheel_mj.programs import BUILTIN_PROGRAMS, resolve_program
     from twowheel_mj.sim import simulate
-    from twowheel_mj.trajectory import check_output_file
     from twowheel_mj.vehicle import Vehicle
 
-    video_options(args)  # refuse a bad --video FILE or option before the run
-    if args.csv:
-        check_output_file(args.csv)
     vehicle = Vehicle.build(vehicle_params(args))
+    check_outputs(args, vehicle)
     length = vehicle.geometry.half_width
     program = resolve_program(args.program, half_width=length)
     planned_for = resolve_program(args.program).half_width
     if args.program not in BUILTIN_PROGRAMS and not math.isclose(planned_for, length, rel_tol=1e-9):
-        print(
-            f"note: {args.program} is planned for L = {planned_for:g} m; its segments were "
+        note(
+            f"{args.program} is planned for L = {planned_for:g} m; its segments were "
             f"re-planned for this vehicle's L = {length:g} m (wheel-speed segments keep their "
-            "speeds, so their path changes)",
-            file=sys.stderr,
+            "speeds, so their path changes)"
         )
     timed_out: tuple[bool, ...] = (False,) * len(program.segments)
     if args.closed_loop is None:
@@ -74,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         trajectory, timed_out = run.trajectory, run.timed_out
     planned, measured = analysis.segment_ends(trajectory, program)
     closure = analysis.closure_error(trajectory, program)
-    if args.csv:
+    if args.csv is not None:
         trajectory.to_csv(args.csv)
     video_from_args(args, trajectory, vehicle=vehicle, program=program)
     if args.json:

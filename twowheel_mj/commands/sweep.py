@@ -15,11 +15,9 @@ the CSV is written atomically (to stdout without ``--output``).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 from twowheel_mj.commands._common import PRESETS
@@ -104,17 +102,12 @@ def load_grid_file(path: str) -> dict[str, Any]:
     """The JSON grid file as a dict with a ``grid`` mapping.
 
     Raises:
-      ValueError: not JSON, not an object, unknown keys, or no ``grid`` object.
-      FileNotFoundError: no such file.
+      ValueError: missing, not a regular file, too large, not JSON, not an object, unknown keys,
+        or no ``grid`` object (see `twowheel_mj.inputs.read_json_file`).
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except UnicodeDecodeError as error:
-        raise ValueError(f"grid file {path!r} is not UTF-8 text: {error.reason}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ValueError(f"{path!r} is not valid JSON: {error.msg} (line {error.lineno})") from None
+    from twowheel_mj.inputs import read_json_file
+
+    data = read_json_file(path, what="grid file")
     if not isinstance(data, dict):
         raise ValueError(f"{path!r} must hold a JSON object with a 'grid' object")
     unknown = sorted(set(data) - _FILE_KEYS)
@@ -163,7 +156,7 @@ class ProgressBar:
 def run(args: argparse.Namespace) -> int:
     settings: dict[str, Any] = {}
     grid: dict[str, Any] = {}
-    if args.file:
+    if args.file is not None:
         settings = load_grid_file(args.file)
         grid.update(settings["grid"])
     for name, values in parse_grid(args.grid).items():
@@ -182,12 +175,11 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--threads must be >= 0 (0: all CPUs), got {args.threads}")
 
     from twowheel_mj import sweep
+    from twowheel_mj.outputs import check_output_file
     from twowheel_mj.vehicle import VehicleParams
 
-    if args.output:  # fail on a bad folder before the runs, not after
-        folder = Path(args.output).parent
-        if not folder.is_dir():
-            raise ValueError(f"output folder {str(folder)!r} for {args.output!r} does not exist")
+    if args.output is not None:  # fail on a bad output before the runs, not after
+        check_output_file(args.output)
     base = getattr(VehicleParams, preset)()
     cases = sweep.expand_grid(grid, base=base, duration=duration, ramp=ramp)
     bar = None if args.quiet else ProgressBar(len(cases))
@@ -200,13 +192,13 @@ def run(args: argparse.Namespace) -> int:
             bar.end_line()
         # Keep what finished: a CSV of complete rows (grid order, unfinished cases left out).
         table = getattr(interrupted, "table", None)
-        if args.output and table is not None and len(table):
+        if args.output is not None and table is not None and len(table):
             table.to_csv(args.output)
             interrupted.note = (
                 f"wrote the {len(table)} finished rows of {len(cases)} to {args.output}"
             )
         raise
-    if args.output:
+    if args.output is not None:
         result.to_csv(args.output)
         failed = sum(row["status"] != "ok" for row in result.rows)
         print(
