@@ -15,22 +15,27 @@ Cases by kind (CLI + API; `test_docstring_counts_match_the_tables` keeps these n
     kind         what                                                        CLI  API
     nan          NaN for a number                                             21   18
     inf          +-inf for a number                                           14    9
-    huge         finite but absurd (1e300 s, 1e308 m/s, 1e308 m, 1e300 fps)  18   11
+    huge         finite but absurd (1e300 s, 1e308 m/s, 1e308 m, 1e300 fps)  18   12
     negative     a negative number where it must be >= 0 / > 0                20   21
     zero         zero (or an empty list) where it must be > 0 / non-empty     16   24
-    type         a wrong type or malformed text (strings, objects, floats)    23   39
+    type         a wrong type or malformed text (strings, objects, floats)    23   45
     json         empty, malformed, non-object, incomplete JSON programs/grids 24    9
-    name         unknown command, program, axis, preset, camera, kind...      16   13
-    missing      missing files, folders, arguments                             8    3
-    output       unwritable output paths (under a regular file, /dev/null)    12    5
-    actuator     wheel speeds beyond the servo range                           7    4
+    name         unknown command, program, axis, preset, camera, kind...      16   14
+    missing      missing files, folders, arguments; an empty path ""          14    6
+    output       unwritable outputs, or bad options of a later output         14    6
+    special      a FIFO or a device given as an input or an output file       10    4
+    limit        beyond a named limit: file size, nesting, digits, segments    9    4
+    actuator     wheel speeds beyond the servo range                           8    4
     unstable     timesteps and settings that make the model unstable           7    5
     framebuffer  resolutions beyond the 1920x1080 offscreen framebuffer        4    7
-    total                                                                     190  168
+    total                                                                     218  188
 
-Interrupts (Ctrl-C, 14 more tests): each subcommand returns 130 with one line; a sweep keeps
-its finished rows in a CSV complete up to the last finished row (and leaves no CSV when none
-finished, or when the write itself is interrupted); a render leaves no file.
+Interrupts (Ctrl-C and SIGTERM, 18 more tests): each subcommand returns 130 with one line (143
+for SIGTERM); a sweep keeps its finished rows in a CSV complete up to the last finished row
+(and leaves no CSV when none finished, or when the write itself is interrupted); a render leaves
+no file, also when the signal reaches ffmpeg too (sent to the process group). A full disk (3
+tests) is one line, exit 2, with no partial file and no folder left behind; negative numbers
+in exponent form (3 tests) parse as values.
 
 A case that finds the product misbehaving is marked ``xfail(strict=True)`` with
 ``reason="BUG: ..."`` until the product is fixed (strict makes the fixed pass an error, so the
@@ -41,21 +46,26 @@ file runs in seconds.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
+import errno
 import importlib
+import io
 import math
+import os
 import re
 import signal
 import subprocess
 import sys
+import time
 import warnings
 from collections import Counter
 from pathlib import Path
 
 import pytest
 
-from twowheel_mj import calibration, kinematics, outputs, programs, render, sweep
+from twowheel_mj import calibration, inputs, kinematics, outputs, programs, render, report, sweep
 from twowheel_mj.cli import COMMAND_MODULES, main
 from twowheel_mj.closed_loop import simulate_closed_loop
 from twowheel_mj.motion import classify, classify_array
@@ -129,6 +139,12 @@ PROGRAM_FILES = {
     '"duration": 1e300}]}',
     "tiny_speed.json": '{"segments": [{"kind": "straight", "distance": 1e308, '
     '"speed": 1e-300}]}',
+    "digits.json": '{"segments": [{"kind": "halt", "duration": 1' + "0" * 400 + '}]}',
+    "digits5k.json": '{"segments": [{"kind": "halt", "duration": 1' + "0" * 5000 + '}]}',
+    "long.json": '{"segments": [{"kind": "halt", "duration": 50000}, '
+    '{"kind": "halt", "duration": 50000}]}',
+    "hw1_fast.json": '{"half_width": 1.0, "segments": [{"kind": "speeds", "v_left": 20, '
+    '"v_right": 1, "duration": 1}]}',
 }
 # fmt: on
 GRID_FILES = {
@@ -149,13 +165,33 @@ GRID_FILES = {
     "g_axis.json": '{"grid": {"frction": [1]}}',
 }
 BINARY_FILE = "binary.json"
+FIFO = "fifo.json"  # a named pipe: reading it waits for a writer that never comes
+DEVICE_LINK = "device.csv"  # a link to /dev/null: the check follows it; a rename would replace it
+# Inputs too large to write for every case: made once, hard-linked into each working folder.
+LARGE_FILES = {
+    "big.json": '{"segments": [{"kind": "halt", "duration": 1}]}' + " " * 2**20,
+    "deep.json": "[" * 100_000 + "]" * 100_000,
+    "many.json": '{"segments": [' + ", ".join(['{"kind": "halt", "duration": 0}'] * 10_001) + "]}",
+}
+
+
+@pytest.fixture(scope="module")
+def large_files(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("large")
+    for name, text in LARGE_FILES.items():
+        (folder / name).write_text(text, encoding="utf-8")
+    return folder
 
 
 @pytest.fixture
-def workdir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+def workdir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, large_files: Path) -> Path:
     """A working folder holding the input files and a regular file to write 'under'."""
     for name, text in {**PROGRAM_FILES, **GRID_FILES}.items():
         (tmp_path / name).write_text(text, encoding="utf-8")
+    for name in LARGE_FILES:
+        os.link(large_files / name, tmp_path / name)
+    os.mkfifo(tmp_path / FIFO)
+    (tmp_path / DEVICE_LINK).symlink_to("/dev/null")
     (tmp_path / BINARY_FILE).write_bytes(b"\xff\xfe\x00{")
     (tmp_path / "file.txt").write_text("keep me\n", encoding="utf-8")
     (tmp_path / "adir").mkdir()
@@ -164,12 +200,34 @@ def workdir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     return tmp_path
 
 
-def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
-    """Every path under ``folder`` with its size and modification time."""
+def snapshot(folder: Path) -> dict[str, tuple[int, int, int]]:
+    """Every path under ``folder`` with its type, size and modification time (of a link itself,
+    not of what it points to: replacing a link to a device counts as a change)."""
     return {
-        str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns)
+        str(p.relative_to(folder)): (p.lstat().st_mode, p.lstat().st_size, p.lstat().st_mtime_ns)
         for p in sorted(folder.rglob("*"))
     }
+
+
+CASE_TIME_LIMIT = 30.0
+"""Seconds a case may run before it counts as hung (the slowest takes ~0.1 s). A FIFO read
+before the fix blocked forever: the alarm interrupts the blocked call and fails the case."""
+
+
+@contextlib.contextmanager
+def time_bound():
+    """Raise TimeoutError in the block after `CASE_TIME_LIMIT` (SIGALRM)."""
+
+    def hung(signum, frame):
+        raise TimeoutError(f"still running after {CASE_TIME_LIMIT:g} s")
+
+    previous = signal.signal(signal.SIGALRM, hung)
+    signal.setitimer(signal.ITIMER_REAL, CASE_TIME_LIMIT)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def run_cli(argv: list[str], capfd: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -178,7 +236,8 @@ def run_cli(argv: list[str], capfd: pytest.CaptureFixture[str]) -> tuple[int, st
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            status = main(argv)
+            with time_bound():
+                status = main(argv)
         except BaseException as error:  # the command line would print a traceback
             out, err = capfd.readouterr()
             pytest.fail(f"raised {type(error).__name__}: {error} (stderr: {err!r})")
@@ -432,6 +491,49 @@ CLI_CASES = [
     _cli("unstable", "timestep 0.01.*too coarse", "calibrate", "--timestep", "0.01"),
     _cli("name", "invalid choice", "calibrate", "--vehicle", "bus"),
     _cli("type", "invalid float value", "calibrate", "--side", "four"),
+    # input files: regular files only, bounded in size, depth, digits, segments and duration
+    _cli("special", "program file 'fifo.json' cannot be read: it is a FIFO", "program", FIFO),
+    _cli("special", "'/dev/zero' cannot be read: it is a character device", "program",
+         "/dev/zero"),
+    _cli("special", "'fifo.json' cannot be read: it is a FIFO", "path", FIFO),
+    _cli("special", "grid file 'fifo.json' cannot be read: it is a FIFO", "sweep", "--file", FIFO),
+    _cli("special", "grid file '/dev/zero'.*character device", "sweep", "--file", "/dev/zero"),
+    _cli("limit", "'big.json' is larger than MAX_INPUT_FILE_BYTES = 1048576", "program",
+         "big.json"),
+    _cli("limit", "grid file 'big.json' is larger", "sweep", "--file", "big.json"),
+    _cli("limit", "'deep.json' is nested too deeply", "program", "deep.json"),
+    _cli("limit", "grid file 'deep.json' is nested too deeply", "sweep", "--file", "deep.json"),
+    _cli("limit", r"segments\[0\] \(halt\): duration must be a finite number >= 0 s, got an "
+         "integer of about 401 digits", "program", "digits.json"),
+    _cli("limit", "'digits5k.json' is not valid JSON: .*4300 digits", "program", "digits5k.json"),
+    _cli("limit", "segments has 10001 entries, more than MAX_SEGMENTS = 10000", "program",
+         "many.json"),
+    _cli("limit", "lasts 1e\\+05 s, more than MAX_PROGRAM_DURATION = 86400 s", "program",
+         "long.json"),
+    _cli("limit", "MAX_PROGRAM_DURATION", "path", "long.json"),
+    # outputs: every one checked before the first is written; regular files or new names only
+    _cli("output", "width 100000 px exceeds", *_DRIVE, "--csv", "file.txt", "--video", "k.mp4",
+         "--width", "100000"),
+    _cli("output", "height 2000 px exceeds", "path", "stadium", "--csv", "file.txt", "--video",
+         "k.gif", "--height", "2000"),
+    _cli("special", "output file 'fifo.json' is a FIFO; give a regular file", *_DRIVE, "--csv",
+         FIFO),
+    _cli("special", "output file 'device.csv' is a character device", *_DRIVE, "--csv",
+         DEVICE_LINK),
+    _cli("special", "video file 'fifo.json' must end in", *_DRIVE, "--video", FIFO),
+    _cli("special", "output file 'fifo.json' is a FIFO", *_SWEEP, "-o", FIFO),
+    _cli("special", "output file 'device.csv' is a character device", "path", "stadium", "--csv",
+         DEVICE_LINK),
+    _cli("missing", "output file must be a non-empty path, got ''", *_DRIVE, "--csv", ""),
+    _cli("missing", "video file must be a non-empty path, got ''", *_DRIVE, "--video", ""),
+    _cli("missing", "output file must be a non-empty path, got ''", "path", "stadium", "--csv",
+         ""),
+    _cli("missing", "output file must be a non-empty path, got ''", *_SWEEP, "-o", ""),
+    _cli("missing", "--out must be a non-empty path, got ''", "paper", "--out", ""),
+    _cli("missing", "grid file '' does not exist", "sweep", "--file", ""),
+    # one line even when the command had a note to make
+    _cli("actuator", r"v_left = 20 m/s.*\(note: hw1_fast.json is planned for L = 1 m; its "
+         "segments were re-planned", "path", "hw1_fast.json"),
 ]
 # fmt: on
 
@@ -759,6 +861,50 @@ API_CASES = [
         0.35, 0.35, 1.8, ticks_per_rev=0)),
     _api("negative", "OdometryParams noise", "noise_std", lambda c, t: OdometryParams(
         0.35, 0.35, 1.8, noise_std=-1e-3)),
+    # numbers only: no strings or bools converted
+    _api("type", "turning_radius str", "v_left must be a number, got '1'",
+         lambda c, t: kinematics.turning_radius("1", 2, 1.8)),
+    _api("type", "turning_radius bools", "v_left must be a number, got True",
+         lambda c, t: kinematics.turning_radius(True, False, 1.8)),
+    _api("type", "yaw_rate str in a list", "v_right must be a number",
+         lambda c, t: kinematics.yaw_rate(1, [1, "2"], 1.8)),
+    _api("limit", "Program.sample 1e-12", r"at 1e\+12 times, more than MAX_SAMPLES = 2e\+06",
+         lambda c, t: Program((Segment(1, 1, 1),)).sample(1e-12)),
+    _api("limit", "program segments", "MAX_SEGMENTS = 10000", lambda c, t: (
+        programs.program_from_dict({"segments": [_SEG] * 10_001}))),
+    _api("limit", "program duration", "MAX_PROGRAM_DURATION = 86400 s", lambda c, t: (
+        programs.program_from_dict({"segments": [{"kind": "halt", "duration": 1e5}]}))),
+    _api("limit", "program 400-digit integer", "duration .* an integer of about 401 digits",
+         lambda c, t: programs.program_from_dict(
+             {"segments": [{"kind": "halt", "duration": 10**400}]})),
+    # the input layer itself
+    _api("type", "finite_number str", "x must be a finite number m, got '1'",
+         lambda c, t: inputs.finite_number("x", "1", "m")),
+    _api("type", "integer float", "n must be an integer >= 1, got 2.0",
+         lambda c, t: inputs.integer("n", 2.0, minimum=1)),
+    _api("type", "integer bool", "n must be an integer, got True",
+         lambda c, t: inputs.integer("n", True)),
+    _api("huge", "finite_number bounds", r"x must be a finite number in \(0, 10\] m, got 11",
+         lambda c, t: inputs.finite_number("x", 11, "m", minimum=0, maximum=10, strict=True)),
+    _api("name", "choice", "c must be one of 'a', 'b', got 'x'",
+         lambda c, t: inputs.choice("c", "x", ("a", "b"))),
+    _api("special", "load_program FIFO", "cannot be read: it is a FIFO",
+         lambda c, t: programs.load_program(t / FIFO)),
+    _api("special", "read_json_file /dev/zero", "'/dev/zero' cannot be read: it is a character",
+         lambda c, t: inputs.read_json_file("/dev/zero", what="grid file")),
+    # the output layer
+    _api("special", "Trajectory.to_csv FIFO", "is a FIFO", lambda c, t: c.trajectory.to_csv(
+        t / FIFO)),
+    _api("special", "atomic_write FIFO", "is a FIFO", lambda c, t: outputs.atomic_write(
+        t / FIFO, b"x")),
+    _api("missing", "Trajectory.to_csv ''", "must be a non-empty path",
+         lambda c, t: c.trajectory.to_csv("")),
+    _api("missing", "render_video ''", "video file must be a non-empty path",
+         lambda c, t: render.render_video(c.trajectory, "", vehicle=c.vehicle)),
+    _api("missing", "run_paper ''", "output folder must be a non-empty path",
+         lambda c, t: report.run_paper("")),
+    _api("output", "run_paper under a file", "cannot be created: .*file.txt' is not a folder",
+         lambda c, t: report.run_paper(t / "file.txt" / "out")),
     _api("missing", "Trajectory.from_npz", "nowhere", lambda c, t: type(c.trajectory).from_npz(
         t / "nowhere.npz")),
     _api("missing", "Trajectory.from_csv", "nowhere", lambda c, t: type(c.trajectory).from_csv(
@@ -776,11 +922,12 @@ def test_api_bad_input_raises_one_line_value_error(kind, call, match, ctx, tmp_p
     (tmp_path / "file.txt").write_text("keep me\n", encoding="utf-8")
     (tmp_path / "empty.json").write_text("", encoding="utf-8")
     (tmp_path / "malformed.json").write_text('{"segments": [1,', encoding="utf-8")
+    os.mkfifo(tmp_path / FIFO)
     before = snapshot(tmp_path)
     with warnings.catch_warnings():
         for category in _SHOWN:
             warnings.simplefilter("error", category)
-        with pytest.raises(ValueError, match=match) as raised:
+        with pytest.raises(ValueError, match=match) as raised, time_bound():
             call(ctx, tmp_path)
     assert "\n" not in str(raised.value), f"not one line: {raised.value!s}"
     assert snapshot(tmp_path) == before, "the call left or changed files"
@@ -984,5 +1131,126 @@ def test_cli_render_interrupted_exits_130_and_leaves_no_file(monkeypatch, workdi
 def test_every_named_input_file_is_in_the_fixture():
     """Every input file the tables name exists in the fixture (a typo would test 'missing')."""
     named = {arg for case in CLI_CASES for arg in case.values[1] if arg.endswith(".json")}
-    known = {*PROGRAM_FILES, *GRID_FILES, BINARY_FILE, "nowhere.json", "no/such/folder/p.json"}
+    known = {*PROGRAM_FILES, *GRID_FILES, *LARGE_FILES, BINARY_FILE, FIFO, "nowhere.json",
+             "no/such/folder/p.json"}  # fmt: skip
     assert named <= known, named - known
+
+
+def test_every_command_returns_143_with_one_line_on_sigterm(monkeypatch, workdir, capfd):
+    def terminated(args):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(10)  # the handler raises before this ends (and run_cli's alarm bounds it)
+
+    monkeypatch.setattr(importlib.import_module("twowheel_mj.commands.drive"), "run", terminated)
+    before = snapshot(workdir)
+    status, out, err = run_cli(list(_DRIVE), capfd)
+    assert (status, err) == (143, "twowheel-mj: terminated\n")
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # main() put the default back
+    assert snapshot(workdir) == before
+
+
+class _FullDisk(io.FileIO):
+    """A file whose every write fails as on a full disk."""
+
+    def write(self, data):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [*_DRIVE, "--csv", "out.csv"],
+        [*_SWEEP, "-o", "out.csv"],
+        ["paper", "--quick", "--no-video", "--out", "new/results"],
+    ],
+    ids=["drive --csv", "sweep -o", "paper --out"],
+)
+def test_a_full_disk_is_one_line_exit_2_and_leaves_nothing(argv, monkeypatch, workdir, capfd):
+    """No partial file, no temporary, and no folder left by paper (it made two, both removed)."""
+    monkeypatch.setattr(outputs, "open", lambda path, mode: _FullDisk(path, "wb"), raising=False)
+    before = snapshot(workdir)
+    status, out, err = run_cli(argv, capfd)
+    assert status == 2 and "Traceback" not in err and err.count("\n") == 1, err
+    assert re.search(r"error: cannot write '.*': No space left on device\n$", err), err
+    assert snapshot(workdir) == before
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["classify", "1", "-1e-3"],
+        ["classify", "-2.5E+0", "1"],
+        ["drive", "--vl", "-1e-1", "--vr", "1", "--duration", "0.2"],
+    ],
+)
+def test_negative_numbers_in_exponent_form_are_values(argv, workdir, capfd):
+    status, out, err = run_cli(argv, capfd)
+    assert (status, err) == (0, ""), err
+    assert "Type" in out
+
+
+def _ffmpeg_child(pid: int) -> int | None:
+    """The pid of an ffmpeg that process ``pid`` started, if one runs now (Linux /proc)."""
+    try:
+        children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    except OSError:
+        return None
+    for child in children:
+        try:
+            if b"ffmpeg" in Path(f"/proc/{child}/cmdline").read_bytes():
+                return int(child)
+        except OSError:
+            continue
+    return None
+
+
+SIGNAL_WAIT = 60.0
+"""Seconds to wait for ffmpeg to start, and then for the command to end (each takes ~1 s)."""
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+@pytest.mark.parametrize(
+    ("signum", "to_group", "status", "line"),
+    [
+        (signal.SIGINT, True, 130, "twowheel-mj: interrupted"),
+        (signal.SIGTERM, False, 143, "twowheel-mj: terminated"),
+        (signal.SIGTERM, True, 143, "twowheel-mj: terminated"),
+    ],
+    ids=["ctrl-c to the group", "sigterm", "sigterm to the group"],
+)
+def test_a_signal_while_ffmpeg_writes_ends_the_command_and_leaves_no_file(
+    signum, to_group, status, line, tmp_path
+):
+    """``drive --video`` in its own process group, signalled once its ffmpeg runs.
+
+    Sent to the group (as a terminal's Ctrl-C is), the signal stops ffmpeg too: that must read
+    as the interrupt it is, not as "ffmpeg could not write". The render is long (2 s simulated at
+    0.01x, 60 frames/s: 12000 frames) so that it is still running when the signal comes.
+    """
+    command = [
+        sys.executable, "-m", "twowheel_mj", "drive", "--vl", "1", "--vr", "1.5",
+        "--duration", "2", "--video", "v.mp4", "--width", "64", "--height", "48",
+        "--fps", "60", "--speed", "0.01",
+    ]  # fmt: skip
+    process = subprocess.Popen(
+        command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        start_new_session=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + SIGNAL_WAIT
+        while _ffmpeg_child(process.pid) is None:
+            assert process.poll() is None, process.communicate()[1].decode()
+            assert time.monotonic() < deadline, "ffmpeg did not start"
+            time.sleep(0.02)
+        if to_group:
+            os.killpg(process.pid, signum)
+        else:
+            process.send_signal(signum)
+        out, err = process.communicate(timeout=SIGNAL_WAIT)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+    assert process.returncode == status, err.decode()
+    assert err.decode() == line + "\n"
+    assert list(tmp_path.iterdir()) == []  # no video, no temporary

@@ -68,7 +68,7 @@ _UMASK = _read_umask()
 
 def _named(path: str | os.PathLike[str], what: str) -> Path:
     if not isinstance(path, str | os.PathLike) or not str(os.fspath(path)).strip():
-        raise ValueError(f"{what} must be a file name, got {path!r}")
+        raise ValueError(f"{what} must be a non-empty path, got {path!r}")
     return Path(path)
 
 
@@ -98,6 +98,16 @@ def check_output_file(
     target = _named(path, what)
     if suffixes is not None and target.suffix.lower() not in suffixes:
         raise ValueError(f"{what} {str(target)!r} must end in {' or '.join(suffixes)}")
+    try:
+        mode = os.stat(target).st_mode
+    except OSError:  # a new name (or a dangling link, which the rename replaces), or no folder
+        mode = None
+    if mode is not None and stat.S_ISDIR(mode):
+        raise ValueError(f"{what} {str(target)!r} is a folder; give a file name")
+    if mode is not None and not stat.S_ISREG(mode):  # the rename would replace a FIFO, /dev/...
+        raise ValueError(
+            f"{what} {str(target)!r} is {file_kind(mode)}; give a regular file or a new name"
+        )
     folder = target.parent
     if not folder.exists():
         raise ValueError(f"output folder {str(folder)!r} for {str(target)!r} does not exist")
@@ -105,16 +115,6 @@ def check_output_file(
         raise ValueError(f"output folder {str(folder)!r} for {str(target)!r} is not a folder")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ValueError(f"output folder {str(folder)!r} for {str(target)!r} is not writable")
-    try:
-        mode = os.stat(target).st_mode
-    except FileNotFoundError:
-        return target  # a new name (or a dangling link, which the rename replaces)
-    if stat.S_ISDIR(mode):
-        raise ValueError(f"{what} {str(target)!r} is a folder; give a file name")
-    if not stat.S_ISREG(mode):
-        raise ValueError(
-            f"{what} {str(target)!r} is {file_kind(mode)}; give a regular file or a new name"
-        )
     return target
 
 
