@@ -918,7 +918,8 @@ def _close(renderer) -> None:
 
 
 @pytest.mark.parametrize(("kind", "call", "match"), API_CASES)
-def test_api_bad_input_raises_one_line_value_error(kind, call, match, ctx, tmp_path):
+def test_api_bad_input_raises_one_line_value_error(kind, call, match, ctx, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # a call that wrongly writes into "." writes here, and is seen
     (tmp_path / "file.txt").write_text("keep me\n", encoding="utf-8")
     (tmp_path / "empty.json").write_text("", encoding="utf-8")
     (tmp_path / "malformed.json").write_text('{"segments": [1,', encoding="utf-8")
@@ -1136,16 +1137,29 @@ def test_every_named_input_file_is_in_the_fixture():
     assert named <= known, named - known
 
 
+class _NotHandled(Exception):
+    pass
+
+
+def _not_handled(signum, frame):
+    raise _NotHandled("main() left SIGTERM to the test's handler")
+
+
 def test_every_command_returns_143_with_one_line_on_sigterm(monkeypatch, workdir, capfd):
     def terminated(args):
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(10)  # the handler raises before this ends (and run_cli's alarm bounds it)
 
     monkeypatch.setattr(importlib.import_module("twowheel_mj.commands.drive"), "run", terminated)
-    before = snapshot(workdir)
-    status, out, err = run_cli(list(_DRIVE), capfd)
+    # Python's default would end the test run itself if main() installed no handler.
+    previous = signal.signal(signal.SIGTERM, _not_handled)
+    try:
+        before = snapshot(workdir)
+        status, out, err = run_cli(list(_DRIVE), capfd)
+        assert signal.getsignal(signal.SIGTERM) is _not_handled  # main() put it back
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     assert (status, err) == (143, "twowheel-mj: terminated\n")
-    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # main() put the default back
     assert snapshot(workdir) == before
 
 

@@ -113,7 +113,7 @@ def test_square_program_turns_the_right_way() -> None:
     np.testing.assert_allclose(ccw.waypoints()[-1], [0.0, 0.0, 2 * math.pi], atol=1e-12)
     cw = calibration.square_program("cw", half_width=L)
     np.testing.assert_allclose(cw.waypoints()[2], [SIDE, 0.0, -math.pi / 2], atol=1e-12)
-    with pytest.raises(ValueError, match="direction must be 'cw' or 'ccw'"):
+    with pytest.raises(ValueError, match="direction must be one of 'cw', 'ccw'"):
         calibration.square_program("left", half_width=L)
 
 

@@ -121,8 +121,8 @@ def test_timeout_ends_a_segment_that_cannot_finish(vehicle) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"judge": "oracle"}, "judge must be one of odometry, truth, got 'oracle'"),
-        ({"reference": "start"}, "reference must be 'plan' or 'segment'"),
+        ({"judge": "oracle"}, "judge must be one of 'odometry', 'truth', got 'oracle'"),
+        ({"reference": "start"}, "reference must be one of 'plan', 'segment'"),
         ({"heading_gain": 0.0}, "heading_gain must be a finite number > 0"),
         ({"stop_lead": -1.0}, "stop_lead must be a finite number >= 0 s"),
         ({"segments": ()}, "segments has 0 entries but the program has 1"),

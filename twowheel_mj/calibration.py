@@ -45,7 +45,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from twowheel_mj.closed_loop import simulate_closed_loop
-from twowheel_mj.inputs import finite_array, finite_number, integer
+from twowheel_mj.inputs import choice, finite_array, finite_number, integer
 from twowheel_mj.odometry import OdometryParams
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.trajectory import Trajectory
@@ -70,10 +70,7 @@ MAX_SIDE = 100.0
 
 
 def _side(side: float) -> float:
-    side = finite_number("side", side, "m", minimum=0.0, strict=True)
-    if side > MAX_SIDE:
-        raise ValueError(f"side must be a number in (0, {MAX_SIDE:g}] m, got {side!r}")
-    return side
+    return finite_number("side", side, "m", minimum=0.0, maximum=MAX_SIDE, strict=True)
 
 
 def square_program(
@@ -93,8 +90,7 @@ def square_program(
       wheel_speed: |V| of each wheel in the spins (m/s).
       half_width: L the program is planned for (m).
     """
-    if direction not in ("cw", "ccw"):
-        raise ValueError(f"direction must be 'cw' or 'ccw', got {direction!r}")
+    choice("direction", direction, ("cw", "ccw"))
     side = _side(side)
     turn = math.pi / 2 if direction == "ccw" else -math.pi / 2
     segments: list[Segment] = []

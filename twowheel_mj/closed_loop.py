@@ -50,7 +50,7 @@ from typing import Literal
 
 import numpy as np
 
-from twowheel_mj.inputs import finite_number
+from twowheel_mj.inputs import choice, finite_number
 from twowheel_mj.odometry import Encoders, Odometry, OdometryParams
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import check_program, simulate_controlled
@@ -161,8 +161,7 @@ def closed_loop_program(
     Raises:
       ValueError: an unknown ``straights``.
     """
-    if straights not in ("distance", "arrive"):
-        raise ValueError(f"straights must be 'distance' or 'arrive', got {straights!r}")
+    choice("straights", straights, ("distance", "arrive"))
     waypoints = program.waypoints()
     out = []
     for i, segment in enumerate(program.segments):
@@ -391,10 +390,8 @@ def simulate_closed_loop(
       ValueError: a bad argument (named), speeds beyond the servo range.
       SimulationError: as `twowheel_mj.sim.simulate`.
     """
-    if judge not in JUDGES:
-        raise ValueError(f"judge must be one of {', '.join(JUDGES)}, got {judge!r}")
-    if reference not in ("plan", "segment"):
-        raise ValueError(f"reference must be 'plan' or 'segment', got {reference!r}")
+    choice("judge", judge, JUDGES)
+    choice("reference", reference, ("plan", "segment"))
     check_program(program, vehicle, check_half_width=check_half_width)
     if heading_gain is not None:
         heading_gain = finite_number("heading_gain", heading_gain, "1/s", minimum=0, strict=True)
