@@ -49,14 +49,15 @@ __all__ = [
 BUILTIN_PROGRAMS = ("stadium", "bowtie")
 
 MAX_SEGMENTS = 10_000
-"""Most segments a program file may hold. A hand-written program has tens (the paper's two have
-6 and 10); planning is a Python loop per segment, so 10^4 plan in well under a second while 10^6
-took minutes before any physics ran."""
+"""Most segments a program may hold. A hand-written program has tens (the paper's two have 6 and
+10). Planning is a Python loop per segment: 10^4 segments build and plan their waypoints in
+about 0.8 s (measured, 2-core CPU), so 10^6 would take minutes before any physics ran."""
 
 MAX_PROGRAM_DURATION = 86_400.0
-"""Longest total duration of a program file (s): one day. The paper's programs last about 70 s;
-a day is 4.3e7 physics steps at the default 2 ms timestep (hours of CPU), beyond any experiment
-here, while a typo (1e9 s for 1 s) is refused at once, naming the limit."""
+"""Longest total duration of a program (s): one day. The paper's programs last about 70 s; a day
+is 4.3e7 physics steps at the default 2 ms timestep, about 7 minutes of CPU at the ~200x real
+time `drive` runs at (measured: 200 s simulated in 1.0 s), beyond any experiment here, while a
+slip of the exponent (1e9 s for 1 s) is refused at once, naming this limit."""
 
 # kind -> (required fields besides the angle, optional fields, takes an angle)
 _KINDS: dict[str, tuple[tuple[str, ...], tuple[str, ...], bool]] = {
