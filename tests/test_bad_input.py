@@ -1022,7 +1022,7 @@ def test_sweep_interrupted_keeps_the_finished_rows_complete(monkeypatch, workdir
     assert "1 finished rows of 2" in err and "out.csv" in err
     rows = _csv_rows(out)
     assert rows == _csv_rows(reference)  # the header and the 0.2 s row, complete and exact
-    assert not [p for p in workdir.iterdir() if p.name.endswith(".part")]
+    assert not [p for p in workdir.iterdir() if outputs.is_temporary(p)]
 
 
 def test_sweep_interrupted_before_any_row_finished_writes_no_csv(monkeypatch, workdir, capfd):
@@ -1089,7 +1089,7 @@ def test_sigint_during_a_real_sweep_exits_130_and_keeps_only_complete_rows(tmp_p
     # the bar's line, ended, then exactly one line for the interrupt
     assert "Traceback" not in err and err.endswith("\n") and err.count("\n") == 2, err
     assert err.splitlines()[-1].startswith("twowheel-mj: interrupted"), err
-    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
+    assert not [p for p in tmp_path.iterdir() if outputs.is_temporary(p)]
     if out.exists():  # rows that finished before the signal, each complete
         rows = _csv_rows(out)
         assert len(rows) >= 2 and all(len(row) == len(rows[0]) for row in rows)
@@ -1268,3 +1268,18 @@ def test_a_signal_while_ffmpeg_writes_ends_the_command_and_leaves_no_file(
     assert process.returncode == status, err.decode()
     assert err.decode() == line + "\n"
     assert list(tmp_path.iterdir()) == []  # no video, no temporary
+
+
+def test_temporaries_are_named_beside_the_target_and_given_the_usual_mode(tmp_path):
+    """One naming scheme (hidden, marked, the suffix kept for ffmpeg); 0666 less the umask."""
+    target = tmp_path / "run.csv"
+    with outputs.writing(target) as temporary:
+        assert temporary.parent == tmp_path and outputs.is_temporary(temporary)
+        assert temporary.name.startswith(".run.csv.") and temporary.name.endswith(".part.csv")
+        temporary.write_text("t\n", encoding="utf-8")
+        assert not target.exists()  # the target appears only when the block ends
+    assert target.read_text(encoding="utf-8") == "t\n"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask
+    assert [p.name for p in tmp_path.iterdir()] == ["run.csv"]
