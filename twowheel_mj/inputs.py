@@ -178,10 +178,7 @@ def finite_array(name: str, value: Any, unit: str = "") -> np.ndarray:
         raw = None
     if raw is None or raw.dtype.kind not in "iuf":
         raise ValueError(f"{name} must be a number{suffix}, got {_show(value)}")
-    try:
-        array = raw.astype(float)
-    except OverflowError:  # only an object array could hold such an int, and those are refused
-        raise ValueError(f"{name} must be a number{suffix}, got {_show(value)}") from None
+    array = raw.astype(float)
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must be finite{suffix}, got {_show(value)}")
     if np.any(np.abs(array) > MAX_MAGNITUDE):
@@ -259,6 +256,7 @@ def read_json_file(path: str | os.PathLike[str], *, what: str) -> Any:
 
 
 def file_kind(mode: int) -> str:
+    """What a file of ``os.stat`` mode ``mode`` is, for a message ("a FIFO", "a folder")."""
     kinds = (
         (stat.S_ISDIR, "a folder"),
         (stat.S_ISFIFO, "a FIFO"),
