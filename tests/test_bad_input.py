@@ -1222,7 +1222,10 @@ SIGNAL_WAIT = 60.0
 """Seconds to wait for ffmpeg to start, and then for the command to end (each takes ~1 s)."""
 
 
-@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+@pytest.mark.skipif(
+    not Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children").exists(),
+    reason="needs Linux /proc/PID/task/TID/children to see ffmpeg start",
+)
 @pytest.mark.parametrize(
     ("signum", "to_group", "status", "line"),
     [
