@@ -22,8 +22,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from twowheel_mj import stepping
-from twowheel_mj._validate import check_int
 from twowheel_mj.grid import CASE_PROFILE, Case
+from twowheel_mj.inputs import integer
 from twowheel_mj.sim import RunPlan, plan_run
 from twowheel_mj.stepping import BatchEngine, Schedule, build_trajectory
 from twowheel_mj.trajectory import Trajectory
@@ -137,8 +137,8 @@ def run_cases(
     for i, case in enumerate(cases):
         if not isinstance(case, Case):
             raise ValueError(f"cases[{i}] must be a Case, got {type(case).__name__}")
-    check_int("nthread", nthread, minimum=0, note="0: all CPUs")
-    check_int("max_batch", max_batch, minimum=1)
+    integer("nthread", nthread, minimum=0)
+    integer("max_batch", max_batch, minimum=1)
     vehicles: dict[VehicleParams, Vehicle] = {}
     families: dict[VehicleParams, Vehicle] = {}
     plans = []

@@ -58,7 +58,7 @@ def video_options(args: argparse.Namespace) -> VideoOptions | None:
     Raises:
       ValueError: bad option values or video path (one line naming it).
     """
-    if not getattr(args, "video", None):
+    if getattr(args, "video", None) is None:  # --video "" is refused by check_video_path
         return None
     check_video_path(args.video)
     return VideoOptions(

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
-from twowheel_mj._validate import finite_number
 from twowheel_mj.commands._common import add_vehicle_options, dumps, vehicle_params
 
 if TYPE_CHECKING:  # calibration imports mujoco: not at CLI start
@@ -39,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
     import dataclasses
 
     from twowheel_mj.calibration import calibrate
+    from twowheel_mj.inputs import finite_number
     from twowheel_mj.vehicle import Vehicle
 
     params = dataclasses.replace(

@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from twowheel_mj.commands._common import add_vehicle_options, dumps, vehicle_params
-from twowheel_mj.commands._video import add_video_options, video_from_args, video_options
+from twowheel_mj.commands._common import (
+    add_vehicle_options,
+    check_outputs,
+    dumps,
+    vehicle_params,
+)
+from twowheel_mj.commands._video import add_video_options, video_from_args
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -31,12 +36,8 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj.vehicle import Vehicle
 
     motion = classify(args.vl, args.vr)
-    from twowheel_mj.trajectory import check_output_file
-
-    video_options(args)  # refuse a bad --video FILE or option before the run
-    if args.csv:
-        check_output_file(args.csv)
     vehicle = Vehicle.build(vehicle_params(args))
+    check_outputs(args, vehicle)
     segment = Segment(args.vl, args.vr, args.duration)
     if segment.duration <= 0:
         raise ValueError(f"duration must be > 0 s, got {args.duration!r}")
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     steady = analysis.steady_state(trajectory, args.vl, args.vr)
     planned_end = program.waypoints()[-1]
     measured_end = trajectory.pose[-1]
-    if args.csv:
+    if args.csv is not None:
         trajectory.to_csv(args.csv)
     video_from_args(args, trajectory, vehicle=vehicle, program=program)
     result = {

@@ -60,9 +60,10 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj._gl import select_gl_backend
 
     select_gl_backend()  # the videos need MUJOCO_GL chosen before mujoco's first import
-    from twowheel_mj.report import check_out_dir, run_paper
+    from twowheel_mj.outputs import check_output_folder
+    from twowheel_mj.report import run_paper
 
-    check_out_dir(args.out)  # a bad --out fails before anything runs
+    check_output_folder(args.out, what="--out")  # a bad --out fails before anything runs
     print(type_table())
     print()
     report = run_paper(args.out, quick=args.quick, videos=not args.no_video)
