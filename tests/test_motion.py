@@ -61,6 +61,38 @@ def test_boundaries_use_the_tolerance():
     assert classify(-1.0, 0.0) is MotionType.IX
 
 
+# Probes just inside (0.9x) and just outside (1.1x) each boundary's tolerance: a tolerance that
+# grew or shrank by more than 10% moves one of them across. Speeds are near 0.5 m/s, where a
+# sum or difference rounds by ~1e-16 m/s: 1e-7 of the 0.1 tol between probe and boundary.
+BOUNDARY_PROBES = [
+    # (V_L, V_R as offsets in units of tol, expected): straight |V_R - V_L| <= tol
+    ((0.5, 0.0), (0.5, 0.9), MotionType.II),
+    ((0.5, 0.0), (0.5, 1.1), MotionType.I),
+    ((0.5, 0.0), (0.5, -1.1), MotionType.III),
+    ((-0.5, 0.0), (-0.5, -0.9), MotionType.VIII),
+    ((-0.5, 0.0), (-0.5, 1.1), MotionType.IX),  # backward, omega > 0: centre on the right
+    # spin |V_R + V_L| <= tol
+    ((-0.5, 0.0), (0.5, 0.9), MotionType.IV),
+    ((-0.5, 0.0), (0.5, 1.1), MotionType.I),
+    ((0.5, 0.0), (-0.5, -0.9), MotionType.VI),
+    ((0.5, 0.0), (-0.5, -1.1), MotionType.VII),  # backward, omega < 0: centre on the left
+    # halt: both within tol
+    ((0.0, 0.45), (0.0, 0.45), MotionType.V),  # V_R + V_L = 0.9 tol
+    ((0.0, 0.55), (0.0, 0.55), MotionType.II),  # V_R + V_L = 1.1 tol: creeping forward
+    ((0.0, 0.45), (0.0, -0.45), MotionType.V),  # V_R - V_L = -0.9 tol
+    ((0.0, 0.55), (0.0, -0.55), MotionType.VI),  # V_R - V_L = -1.1 tol: creeping CW spin
+]
+
+
+@pytest.mark.parametrize("tol", [DEFAULT_TOL, 0.1])
+@pytest.mark.parametrize(("left", "right", "expected"), BOUNDARY_PROBES)
+def test_each_boundary_sits_at_its_tolerance(tol, left, right, expected):
+    v_left, v_right = left[0] + left[1] * tol, right[0] + right[1] * tol
+    kwargs = {} if tol == DEFAULT_TOL else {"tol": tol}
+    assert classify(v_left, v_right, **kwargs) is expected
+    assert int(classify_array(np.array([v_left]), np.array([v_right]), **kwargs)[0]) == expected
+
+
 def test_classify_array_covers_the_plane():
     vr, vl = np.meshgrid(np.linspace(-5, 5, 41), np.linspace(-5, 5, 41))
     codes = classify_array(vl, vr)
