@@ -69,7 +69,7 @@ def test_turn_radius_median_meets_the_target(vehicle):
 @pytest.mark.parametrize("speed", [1.0, -1.0])
 def test_straight_forward_and_backward(vehicle, speed):
     program, trajectory = drive(vehicle, speed, speed, 20.0, heading=0.3)
-    assert classify(speed, speed) in (MotionType.II, MotionType.VIII)
+    assert classify(speed, speed) is (MotionType.II if speed > 0 else MotionType.VIII)
     # heading drift < 0.1 deg over 20 m (issue target); nothing in a symmetric model turns it.
     assert abs(trajectory.theta[-1] - 0.3) < math.radians(0.1)
     direction = np.array([math.cos(0.3), math.sin(0.3)])
@@ -135,14 +135,21 @@ def test_samples_land_on_segment_ends(vehicle):
 def test_recorded_quantities_are_physical(vehicle):
     program, trajectory = drive(vehicle, 2.0, 1.0, 5.0)
     weight = vehicle.geometry.total_mass * vehicle.geometry.gravity
-    # the three contacts carry the weight (to 1%: the turn's vertical dynamics are tiny)
-    assert trajectory.normal_force[-1].sum() == pytest.approx(weight, rel=0.01)
+    # In the steady turn the three contacts carry the weight: measured to 2e-16 (one rounding)
+    # at the last sample. 1e-10 allows a solver that stops at its tolerance (opt.tolerance
+    # 1e-8 on the constraint cost) on another build, and is still 1e6x below the 1e-4 that a
+    # 1 mm/s^2 vertical acceleration would give.
+    assert trajectory.normal_force[-1].sum() == pytest.approx(weight, rel=1e-10)
+    # At the settled start the caster carries the statics' share f_c: measured 1.9e-6 off
+    # (the soft contacts' micrometre penetration moves the contact points); 1e-5 is 5x that.
     caster_share = trajectory.normal_force[0, 2] / weight
-    assert caster_share == pytest.approx(vehicle.geometry.caster_share, abs=0.01)
-    # wheel speeds follow the command V / r at steady state (servo error ~ torque / kv)
-    np.testing.assert_allclose(trajectory.wheel_speed[-1], trajectory.ctrl[-1], rtol=2e-3)
+    assert caster_share == pytest.approx(vehicle.geometry.caster_share, abs=1e-5)
+    # Wheel speeds follow the command V / r at steady state: the servo's speed error is its
+    # torque / kv, measured 1.9e-5 (inner) and 7.6e-5 (outer wheel); 3e-4 is 4x the larger.
+    np.testing.assert_allclose(trajectory.wheel_speed[-1], trajectory.ctrl[-1], rtol=3e-4)
+    # Both wheel centres sit on one rigid axle: the track is 2 L to rounding (measured 2e-15).
     track = np.linalg.norm(trajectory.left - trajectory.right, axis=1)
-    np.testing.assert_allclose(track, 2 * vehicle.geometry.half_width, rtol=1e-6)
+    np.testing.assert_allclose(track, 2 * vehicle.geometry.half_width, rtol=1e-12)
 
 
 def test_csv_and_npz_round_trip(vehicle, tmp_path):
