@@ -1,14 +1,23 @@
-"""The paper's figures from simulation: each is drawn, captioned and saved as a non-empty PNG."""
+"""The paper's figures from simulation, judged by the data they draw: every series present,
+finite and in view, the physics beside its closed form where the two should agree."""
 
 import numpy as np
 import pytest
+from figure_checks import check_lines_finite_and_in_view, covers, distance_to_curve, draws
 from PIL import Image
 
 from twowheel_mj import plots
+from twowheel_mj.motion import classify
 from twowheel_mj.programs import bowtie
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import simulate
 from twowheel_mj.vehicle import Vehicle
+
+AGREE = {(2.0, -2.0): 0.01, (2.0, 0.0): 0.005}
+"""Largest distance (m) of a physics path from its closed-form curve, for the cases where the two
+should lie on one curve. The spin: P stays put, the wheels on their circle; the issue's target is
+1 cm of drift per turn (measured 3.5 mm). The pivot about the stopped right wheel: the start
+transient cannot move the centre, so the circle stays (measured 1.3 mm; 5 mm is 4x)."""
 
 
 @pytest.fixture(scope="module")
@@ -24,46 +33,158 @@ def case(vehicle, v_left, v_right, duration=3.0, physics=True):
     return plots.CaseRun(v_left, v_right, plan, simulate(program, vehicle=vehicle))
 
 
-def check_png(path, min_size=(400, 300)):
-    assert path.stat().st_size > 5000
-    with Image.open(path) as image:
-        assert image.size[0] >= min_size[0] and image.size[1] >= min_size[1]
-        pixels = np.asarray(image.convert("L"), dtype=float)
-    assert pixels.std() > 10  # not a blank canvas
-
-
-def test_every_figure_kind_is_drawn_and_saved(vehicle, tmp_path):
-    runs = [
+@pytest.fixture(scope="module")
+def runs(vehicle):
+    """A spin, a pivot and a stopped run (plan only): what every case figure must handle."""
+    return [
         case(vehicle, 2.0, -2.0),
         case(vehicle, 2.0, 0.0),
         case(vehicle, 2.0, 3.0, physics=False),
     ]
-    drawers = {
-        "p": plots.trajectories_p,
-        "wheels": plots.wheel_trajectories,
-        "time": plots.time_responses,
-        "case": plots.case_responses,
-    }
-    for name, draw in drawers.items():
-        figure = draw(runs, caption=f"Paper Fig. X ({name})")
-        assert figure.caption == f"Paper Fig. X ({name})"
-        check_png(plots.save(figure, tmp_path / f"{name}.png"))
 
 
-def test_motion_type_map_marks_cases(tmp_path):
+def check_png(path, min_size=(400, 300)):
+    with Image.open(path) as image:
+        assert image.size[0] >= min_size[0] and image.size[1] >= min_size[1]
+
+
+def settled(figure, path):
+    """Save as PNG (which settles autoscaling, aspect and layout), then check every axes' lines:
+    finite and inside the view."""
+    check_png(plots.save(figure, path))
+    assert sum(check_lines_finite_and_in_view(ax) for ax in figure.axes) > 0
+    return figure
+
+
+def points(run):
+    """(name, planned (N, 2), measured (M, 2) or None) of P and both wheels."""
+    plan, physics = run.plan, run.physics
+    return [
+        ("P", plan.pose[:, :2], None if physics is None else physics.pose[:, :2]),
+        ("left", plan.left, None if physics is None else physics.left),
+        ("right", plan.right, None if physics is None else physics.right),
+    ]
+
+
+def check_xy_panel(ax, run, names=("P", "left", "right"), *, note=True):
+    for name, planned, measured in points(run):
+        if name not in names:
+            continue
+        assert draws(ax, *planned.T), f"{run.title}: closed form of {name} not drawn"
+        if measured is None:
+            continue
+        assert draws(ax, *measured.T), f"{run.title}: physics of {name} not drawn"
+        bound = AGREE[(run.v_left, run.v_right)]
+        assert distance_to_curve(measured[::5], planned).max() < bound, (run.title, name)
+    if note and run.physics is None:  # the panel says why its physics is missing
+        assert any("physics stopped" in text.get_text() for text in ax.texts)
+
+
+def check_time_panel(ax, run, axis):
+    plan, physics = run.plan, run.physics
+    for name, planned in (("P", plan.pose), ("left", plan.left), ("right", plan.right)):
+        assert draws(ax, plan.t, planned[:, axis]), f"{run.title}: closed form of {name}(t)"
+    if physics is not None:
+        for name, measured in (
+            ("P", physics.pose),
+            ("left", physics.left),
+            ("right", physics.right),
+        ):
+            assert draws(ax, physics.t, measured[:, axis]), f"{run.title}: physics of {name}(t)"
+
+
+def test_fig2_draws_each_run_and_its_closed_form(runs, tmp_path):
+    figure = settled(plots.trajectories_p(runs, caption="Paper Fig. 2"), tmp_path / "p.png")
+    (ax,) = figure.axes
+    for run in runs:
+        check_xy_panel(ax, run, names=("P",), note=False)
+    legend = [text.get_text() for text in ax.get_legend().get_texts()]
+    assert any("stopped" in label for label in legend)  # the run without physics says so
+
+
+def test_wheel_figures_draw_p_and_both_wheels_per_case(runs, tmp_path):
+    figure = settled(plots.wheel_trajectories(runs, caption="Paper Fig. 4"), tmp_path / "w.png")
+    assert len(figure.axes) == len(runs)
+    for ax, run in zip(figure.axes, runs, strict=True):
+        check_xy_panel(ax, run)
+        assert str(classify(run.v_left, run.v_right)) in ax.get_title()
+
+
+def test_time_responses_draw_x_and_y_of_every_point(runs, tmp_path):
+    figure = settled(plots.time_responses(runs, caption="Paper Fig. 5"), tmp_path / "t.png")
+    assert len(figure.axes) == 2 * len(runs)
+    for k, run in enumerate(runs):
+        for axis in (0, 1):
+            check_time_panel(figure.axes[2 * k + axis], run, axis)
+
+
+def test_case_responses_draw_the_path_and_both_time_responses(runs, tmp_path):
+    figure = settled(plots.case_responses(runs, caption="Paper Fig. 8"), tmp_path / "c.png")
+    assert len(figure.axes) == 3 * len(runs)
+    for k, run in enumerate(runs):
+        check_xy_panel(figure.axes[3 * k], run)
+        for axis in (0, 1):
+            check_time_panel(figure.axes[3 * k + 1 + axis], run, axis)
+    assert figure.caption == "Paper Fig. 8"
+
+
+def test_motion_type_map_marks_cases_and_draws_the_boundaries(tmp_path):
     figure = plots.motion_type_map([(2.0, 1.0, 3), (7.5, -5.0, 6)], caption="Paper Fig. 14")
-    labels = [text.get_text() for text in figure.axes[0].get_legend().get_texts()]
+    settled(figure, tmp_path / "fig14.png")
+    (ax,) = figure.axes
+    labels = [text.get_text() for text in ax.get_legend().get_texts()]
     assert "simulated: planned type" in labels and "simulated: other type" in labels
-    check_png(plots.save(figure, tmp_path / "fig14.png"))
+    # markers at (V_R, V_L): (2, 1) is III as planned; (7.5, -5) is III, measured VI: a miss
+    assert draws(ax, [1.0], [2.0]) and draws(ax, [-5.0], [7.5])
+    # The caption's boundaries: V_R = V_L (II forward, VIII back), V_R = -V_L (IV, VI), halt.
+    lines = [np.column_stack([line.get_xdata(), line.get_ydata()]) for line in ax.get_lines()]
+    for sign_x, sign_y in ((1, 1), (-1, -1), (1, -1), (-1, 1)):  # II, VIII, IV, VI
+        on_it = [
+            data
+            for data in lines
+            if len(data) >= 2
+            and np.allclose(sign_y * data[:, 1], sign_x * data[:, 0])
+            and np.all(sign_x * data[:, 0] >= 0)
+            and np.ptp(data[:, 0]) > 0
+        ]
+        assert on_it, f"no boundary drawn along V_L = {sign_x * sign_y:+d} V_R in that quadrant"
+    assert draws(ax, [0.0], [0.0])  # the halt
 
 
-def test_path_figure_with_and_without_physics(vehicle, tmp_path):
+@pytest.fixture(scope="module")
+def bowtie_run(vehicle):
     program = bowtie(half_width=vehicle.geometry.half_width)
-    trajectory = simulate(program, vehicle=vehicle, record_every=25)
-    check_png(plots.save(plots.path_figure(program, trajectory, caption="Fig. 18"),
-                         tmp_path / "fig18.png"))  # fmt: skip
-    stopped = plots.path_figure(program, None, caption="Fig. 18", error="flipped")
-    check_png(plots.save(stopped, tmp_path / "stopped.png"))
+    return program, simulate(program, vehicle=vehicle, record_every=25)
+
+
+def test_path_figure_draws_every_sample_and_the_plan(bowtie_run, tmp_path):
+    program, trajectory = bowtie_run
+    figure = settled(plots.path_figure(program, trajectory, caption="Fig. 18"), tmp_path / "18.png")
+    path, x_t, y_t = figure.axes
+    plan = program.sample(0.05)
+    # (a): the segments' pieces together hold every sample of P and both wheels
+    for measured in (trajectory.pose[:, :2], trajectory.left, trajectory.right):
+        assert covers(path, measured)
+    for planned in (plan.pose[:, :2], plan.left, plan.right):
+        assert draws(path, *planned.T)
+    assert draws(path, *program.waypoints()[:, :2].T)
+    # Open loop, P stays within 0.2 m of the planned path: the torque-limited servos' start and
+    # stop transients (~0.13 m at 1 m/s) and the spins' lag; measured 0.135 m.
+    assert distance_to_curve(trajectory.pose[:, :2], plan.pose[:, :2]).max() < 0.2
+    # (b): x-t and y-t of P, physics by segment, the plan whole
+    for ax, axis in ((x_t, 0), (y_t, 1)):
+        assert covers(ax, np.column_stack([trajectory.t, trajectory.pose[:, axis]]))
+        assert draws(ax, plan.t, plan.pose[:, axis])
+
+
+def test_path_figure_without_physics_draws_the_plan_and_says_why(bowtie_run, tmp_path):
+    program, _ = bowtie_run
+    figure = settled(
+        plots.path_figure(program, None, caption="Fig. 18", error="flipped"), tmp_path / "s.png"
+    )
+    plan = program.sample(0.05)
+    assert draws(figure.axes[0], *plan.pose[:, :2].T)
+    assert any("flipped" in text.get_text() for text in figure.axes[0].texts)
 
 
 def test_save_into_a_missing_folder_is_a_one_line_error(tmp_path):
