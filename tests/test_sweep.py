@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import csv
-import math
 
 import numpy as np
 import pytest
 
-from twowheel_mj import cli, sweep
+from twowheel_mj import cli, slip, sweep
 from twowheel_mj.sim import SimulationError, simulate
-from twowheel_mj.vehicle import VehicleParams
+from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 TRAJECTORY_FIELDS = (
     "t", "pose", "left", "right", "segment", "com", "v_forward", "yaw_rate", "wheel_speed",
@@ -50,18 +49,39 @@ def test_batched_trajectories_are_bit_identical_to_simulate(mixed_cases):
             )
 
 
-def test_sweep_metrics_equal_the_serial_metrics():
-    from twowheel_mj import slip
-
+def test_sweep_rows_measure_the_physics_of_their_own_case():
+    # R = 5.4 m: at 2 m/s (a = 0.74 m/s^2) both frictions grip; at 6 m/s (a = 6.7 m/s^2) mu = 0.5
+    # is far beyond its inner-wheel limit (2.9 m/s^2) and slides, mu = 1 is at its knee (between
+    # the inner-wheel 5.9 and the simple 7.4 m/s^2, docs/slip_study.md).
     grid = {"radius": [5.4], "speed": [2.0, 6.0], "friction": [0.5, 1.0]}
     result = sweep.run_sweep(grid, duration=4.0, ramp=1.0)
-    for case, row in zip(sweep.expand_grid(grid, duration=4.0, ramp=1.0), result.rows,
-                         strict=True):  # fmt: skip
-        reference = simulate(case.program(), case.params, max_wheel_lift=None)
-        expected = slip.measure(reference, case.v_left, case.v_right, skip=case.skip,
-                                planned_end=case.program().waypoints()[-1])  # fmt: skip
-        for name, value in expected.items():
-            assert row[name] == value or (math.isnan(row[name]) and math.isnan(value)), name
+    geometry = Vehicle.build().geometry
+    cases = sweep.expand_grid(grid, duration=4.0, ramp=1.0)
+    errors, rows = {}, {}
+    for case, row in zip(cases, result.rows, strict=True):
+        assert (row["v_left"], row["v_right"], row["friction"]) == (
+            case.v_left, case.v_right, case.params.friction,
+        )  # fmt: skip
+        speed = (case.v_left + case.v_right) / 2
+        assert row["radius_analytic"] == pytest.approx(5.4, rel=1e-12)
+        assert row["lateral_accel_analytic"] == pytest.approx(speed**2 / 5.4, rel=1e-12)
+        floor = slip.servo_yaw_rate_error(
+            speed, wheel_radius=geometry.wheel_radius, com_offset=geometry.com_offset,
+            total_mass=geometry.total_mass, half_width=geometry.half_width,
+            actuator_kv=case.params.actuator_kv,
+        )  # fmt: skip
+        errors[(speed, case.params.friction)] = row["yaw_rate_error"] / floor
+        rows[(speed, case.params.friction)] = row
+        if speed == 2.0:
+            assert row["measured_regime"] == "grip"
+    # Gripping, the yaw-rate error is the servo floor r^2 d m V_P / (2 L^2 kv): within 5%
+    # (measured 0.986 of it at both frictions; docs/slip_study.md finds 3% at most).
+    assert errors[(2.0, 0.5)] == pytest.approx(1.0, abs=0.05)
+    assert errors[(2.0, 1.0)] == pytest.approx(1.0, abs=0.05)
+    # At the knee the error leaves the floor (measured 16x), still short of a slide; sliding,
+    # it is of order one (measured 0.77, 1700x the floor).
+    assert 5 < errors[(6.0, 1.0)] and rows[(6.0, 1.0)]["yaw_rate_error"] < slip.SLIDE_THRESHOLD
+    assert abs(rows[(6.0, 0.5)]["yaw_rate_error"]) > 10 * slip.SLIDE_THRESHOLD
 
 
 def test_a_flip_stops_only_that_run_at_the_serial_runners_time():
@@ -72,8 +92,12 @@ def test_a_flip_stops_only_that_run_at_the_serial_runners_time():
         simulate(cases[0].program(), tall, max_wheel_lift=None)
     assert flipped.status == "flipped"
     assert flipped.fail_time == error.value.time
-    assert len(flipped.trajectory) > 1  # the samples up to the stop are kept
     assert fine.status == "ok" and len(fine.trajectory) == 301
+    # The samples up to the stop are kept: the serial runner's own samples (both runs have one
+    # 3 s segment, so one sample grid) up to and including the one that found the flip.
+    serial_count = int(np.count_nonzero(fine.trajectory.t <= error.value.time))
+    assert len(flipped.trajectory) == serial_count
+    np.testing.assert_array_equal(flipped.trajectory.t, fine.trajectory.t[:serial_count])
 
 
 def test_grid_order_rows_and_csv_round_trip(tmp_path):
