@@ -2,6 +2,8 @@
 
 import dataclasses
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -39,8 +41,28 @@ def drive(vehicle):
     return program, simulate(program, vehicle=vehicle)
 
 
-def test_backend_is_chosen_before_mujoco_renders():
-    assert os.environ.get("MUJOCO_GL") or render.gl_backend()
+def _backend_in_a_fresh_process(**env):
+    """MUJOCO_GL as a new interpreter sees it after importing the renderer (and then mujoco)."""
+    code = (
+        "import os, sys; import twowheel_mj.render as r; import mujoco; "
+        "print(os.environ.get('MUJOCO_GL', ''), r.gl_backend())"
+    )
+    clean = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    done = subprocess.run(
+        [sys.executable, "-c", code], env={**clean, **env}, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout.split()
+
+
+def test_the_renderer_chooses_a_headless_backend_before_mujoco_loads():
+    # conftest sets MUJOCO_GL for this process, so the choice is watched in a fresh one.
+    chosen, reported = _backend_in_a_fresh_process()
+    assert chosen in ("egl", "osmesa") and reported == chosen
+
+
+def test_a_backend_the_user_chose_is_kept():
+    assert _backend_in_a_fresh_process(MUJOCO_GL="osmesa") == ["osmesa", "osmesa"]
 
 
 def test_frames_are_not_blank_and_show_the_chassis(gl, vehicle, drive):
