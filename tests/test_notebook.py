@@ -80,17 +80,21 @@ def executed():
     try:
         client.execute(env=env)
     except Exception as error:  # CellExecutionError names the cell, its assertion and traceback
-        pytest.fail(f"notebook cell failed: {error}")
-    return notebook
+        return notebook, f"notebook cell failed: {error}"
+    return notebook, None
 
 
 def test_notebook_runs_in_quick_mode_and_its_cells_assertions_hold(executed):
-    errors = [o for c in executed.cells for o in c.get("outputs", []) if o.output_type == "error"]
+    notebook, failure = executed
+    assert failure is None, failure
+    errors = [o for c in notebook.cells for o in c.get("outputs", []) if o.output_type == "error"]
     assert not errors
 
 
 def test_every_plotted_series_shows_data(executed):
-    text = "".join(o.get("text", "") for o in executed.cells[-1].outputs)
+    notebook, failure = executed
+    assert failure is None, "the notebook stopped before its survey cell"
+    text = "".join(o.get("text", "") for o in notebook.cells[-1].outputs)
     survey = json.loads(text.split("SURVEY ", 1)[1])
     assert survey["figures"] == FIGURES
     empty = [entry for entry in survey["series"] if entry[3] == 0]

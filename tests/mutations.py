@@ -1,0 +1,183 @@
+"""The mutation exercise: plant each known bug, run the tests that must catch it, restore the file.
+
+Run from the repository root (about 3 minutes on 2 cores)::
+
+    python tests/mutations.py            # every bug
+    python tests/mutations.py fit-no-polish classify-straight-5x
+
+Each bug is an exact text edit of one file at the current code. When the code around it has
+moved, the entry says "pattern not found": re-plant the bug by hand (docs/testing.md says what
+each one breaks) and update the entry. The original file is written back whatever happens.
+Exit status 0 when every planted bug made at least one of its tests fail.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@dataclasses.dataclass(frozen=True)
+class Mutation:
+    """One planted bug: (old, new) edits of ``path`` (a notebook: of its cells' sources)."""
+
+    name: str
+    path: str
+    edits: tuple[tuple[str, str], ...]
+    tests: tuple[str, ...]
+
+
+def _one(name, path, old, new, *tests):
+    return Mutation(name, path, ((old, new),), tests)
+
+
+PLOTS, NOTEBOOK = "twowheel_mj/plots.py", "notebooks/slip_effects.ipynb"
+
+MUTATIONS = (
+    _one(
+        "fig2-physics-line-removed", PLOTS,
+        "            ax.plot(\n                run.physics.x,\n                run.physics.y,",
+        "            ax.plot(\n                [],\n                [],",
+        "tests/test_plots.py::test_fig2_draws_each_run_and_its_closed_form",
+        "tests/test_paper.py::test_fig2_draws_each_physics_run_beside_its_closed_form",
+    ),
+    _one(
+        "fig2-plan-line-removed", PLOTS,
+        "        ax.plot(run.plan.x, run.plan.y, **KINEMATIC)", "        pass",
+        "tests/test_plots.py::test_fig2_draws_each_run_and_its_closed_form",
+    ),
+    _one(
+        "fig18-physics-lines-removed", PLOTS,
+        "points[mask, 0],\n                    points[mask, 1],",
+        "points[mask, 0][:0],\n                    points[mask, 1][:0],",
+        "tests/test_plots.py::test_path_figure_draws_every_sample_and_the_plan",
+        "tests/test_paper.py::test_fig14_marks_every_case_and_fig18_draws_every_sample",
+    ),
+    _one(
+        "fig18-plan-lines-removed", PLOTS,
+        "    for points in (plan.pose, plan.left, plan.right):\n"
+        "        ax.plot(points[:, 0], points[:, 1], **KINEMATIC)",
+        "    pass",
+        "tests/test_plots.py::test_path_figure_draws_every_sample_and_the_plan",
+    ),
+    _one(
+        "notebook-radius-selected-by-equality", NOTEBOOK,
+        'np.isclose(accel.column("radius_analytic"), radius, rtol=1e-9)',
+        'accel.column("radius_analytic") == radius',
+        "tests/test_notebook.py",
+    ),
+    Mutation(
+        "notebook-two-plots-emptied", NOTEBOOK,
+        (
+            ('ax.semilogy(rows.column("friction"), np.abs(rows.column("yaw_rate_error")), "o-"',
+             'ax.semilogy([], [], "o-"'),
+            ('ax.loglog(pred, measured, "o")', 'ax.loglog(pred, measured * np.nan, "o")'),
+        ),
+        ("tests/test_notebook.py",),
+    ),
+    _one(
+        "notebook-servo-floor-10pct-off", NOTEBOOK,
+        "total_mass=GEOMETRY.total_mass, half_width=L",
+        "total_mass=1.1 * GEOMETRY.total_mass, half_width=L",
+        "tests/test_notebook.py",
+    ),
+    _one(
+        "fit-no-polish", "twowheel_mj/analysis.py",
+        "for _ in range(5):  # Gauss-Newton", "for _ in range(0):  # Gauss-Newton",
+        "tests/test_analysis.py",
+    ),
+    _one(
+        "fit-step-reversed", "twowheel_mj/analysis.py",
+        "center = center + step", "center = center - step",
+        "tests/test_analysis.py",
+    ),
+    _one(
+        "classify-straight-5x", "twowheel_mj/motion.py",
+        "no_turn = np.abs(difference) <= tol", "no_turn = np.abs(difference) <= 5 * tol",
+        "tests/test_motion.py",
+    ),
+    _one(
+        "classify-spin-halt-2x", "twowheel_mj/motion.py",
+        "no_travel = np.abs(total) <= tol", "no_travel = np.abs(total) <= 2 * tol",
+        "tests/test_motion.py",
+    ),
+    _one(
+        "sweep-flip-one-sample-short", "twowheel_mj/sweep.py",
+        "n_recorded[sim] = recorded", "n_recorded[sim] = recorded - 1",
+        "tests/test_sweep.py::test_a_flip_stops_only_that_run_at_the_serial_runners_time",
+    ),
+    _one(
+        "report-prints-analytic-as-measured", "twowheel_mj/report.py",
+        "_num(steady.yaw_rate_measured),", "_num(steady.yaw_rate_analytic),",
+        "tests/test_paper.py::test_report_rows_are_the_measurements_of_their_own_runs",
+    ),
+    _one(
+        "render-chooses-no-backend", "twowheel_mj/render.py",
+        "\n_select_gl_backend()\n", "\n",
+        "tests/test_render.py::test_the_renderer_chooses_a_headless_backend_before_mujoco_loads",
+    ),
+)  # fmt: skip
+
+
+def _planted(mutation: Mutation, original: str) -> str:
+    """The file's text with the bug in, or a ValueError naming the edit that no longer fits."""
+    if mutation.path.endswith(".ipynb"):
+        import nbformat
+
+        notebook = nbformat.reads(original, as_version=4)
+        for old, new in mutation.edits:
+            cells = [cell for cell in notebook.cells if old in cell.source]
+            if len(cells) != 1:
+                raise ValueError(f"pattern not found once in a cell: {old!r}")
+            cells[0].source = cells[0].source.replace(old, new)
+        return nbformat.writes(notebook)
+    text = original
+    for old, new in mutation.edits:
+        if text.count(old) != 1:
+            raise ValueError(f"pattern not found once: {old!r}")
+        text = text.replace(old, new)
+    return text
+
+
+def run(mutation: Mutation) -> bool | None:
+    """Plant, test, restore. True: caught; False: survived; None: could not be planted."""
+    path = ROOT / mutation.path
+    original = path.read_text()
+    try:
+        mutated = _planted(mutation, original)
+    except ValueError as error:
+        print(f"{mutation.name}: {error}")
+        return None
+    try:
+        path.write_text(mutated)
+        done = subprocess.run(
+            [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *mutation.tests],
+            cwd=ROOT, capture_output=True, text=True,
+        )  # fmt: skip
+    finally:
+        path.write_text(original)
+    if done.returncode not in (0, 1):  # 2-5: interrupted, internal or usage error, no tests
+        print(f"{mutation.name}: pytest could not run its tests (exit {done.returncode}):")
+        print(done.stdout[-2000:] + done.stderr[-2000:])
+        return None
+    failed = [line for line in done.stdout.splitlines() if line.startswith(("FAILED", "ERROR"))]
+    print(f"{mutation.name}: " + ("caught by " + "; ".join(failed) if failed else "SURVIVED"))
+    return done.returncode == 1
+
+
+def main(names: list[str]) -> int:
+    known = {m.name: m for m in MUTATIONS}
+    unknown = [name for name in names if name not in known]
+    if unknown:
+        print(f"unknown mutation(s) {', '.join(unknown)}; known: {', '.join(known)}")
+        return 2
+    results = [run(known[name]) for name in (names or list(known))]
+    return 0 if all(result is True for result in results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
