@@ -89,17 +89,17 @@
   <actuator>
     <!-- Velocity servos, ctrl in rad/s (wheel speed V / r). The numbers are the ones
          VehicleParams derives for this vehicle (servo_gain, servo_torque_limit):
-         kv = 0.4 J_eff / dt = 0.4 (I_w + m r^2 / 2) / 2 ms = 0.4 * 14.0875 / 0.002 = 2817.5
-         N m s/rad: the stiffest speed loop (time constant 2.5 steps) whose force estimate
-         MuJoCo can clamp without breaking its implicit step (a stiffer servo chatters at the
-         torque limit on a ramp). A steady turn needs wheel torque (centripetal force at the CoM,
-         behind the axle), given through a speed error torque / kv: path errors fall as 1/kv.
+         kv = 0.2 J_eff / dt = 0.2 (I_w + m r^2 / 2) / 2 ms = 0.2 * 14.0875 / 0.002 = 1408.75
+         N m s/rad: a speed loop of 5 steps, which MuJoCo's clamp-then-implicit step follows on
+         every ramp (stiffer servos chattered at the torque limit, docs/motion_profiles.md). The
+         runner adds the steady turn's load torque as feedforward (stepping.ServoFeedforward),
+         so the turn needs no speed error.
          forcerange = 0.5 mu_0 N_w r = 0.5 * 1 * 817.5 N * 0.35 m = 143.0625 N m: half the
          wheel's traction on a dry floor, so a start at the limit does not spin the wheels.
          ctrlrange +-30 rad/s = +-10.5 m/s at r = 0.35 m, twice the paper's largest speed. -->
-    <velocity name="left_wheel_motor" joint="left_wheel_joint" kv="2817.5"
+    <velocity name="left_wheel_motor" joint="left_wheel_joint" kv="1408.75"
               forcerange="-143.0625 143.0625" ctrlrange="-30 30"/>
-    <velocity name="right_wheel_motor" joint="right_wheel_joint" kv="2817.5"
+    <velocity name="right_wheel_motor" joint="right_wheel_joint" kv="1408.75"
               forcerange="-143.0625 143.0625" ctrlrange="-30 30"/>
   </actuator>
 

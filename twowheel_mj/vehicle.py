@@ -53,7 +53,7 @@ __all__ = [
 GRAVITY = 9.81
 """Magnitude of gravity in ``models/scene.xml`` (m/s^2), for the derived servo numbers."""
 
-SERVO_SHARE = 0.4
+SERVO_SHARE = 0.2
 """Derived servo gain kv as a share of J_eff / timestep (see `VehicleParams.servo_gain`)."""
 
 RAMP_CLAMP_SHARE = 0.2
@@ -371,15 +371,17 @@ class VehicleParams:
 
         J_eff = I_w + m r^2 / 2 is the inertia a wheel's servo drives on the ground (its own spin
         and half the vehicle's mass at radius r); J_eff / kv is the speed loop's time constant,
-        here 1 / SERVO_SHARE = 2.5 timesteps. A stiffer loop is what MuJoCo's clamp cannot
+        here 1 / SERVO_SHARE = 5 timesteps. A stiffer loop is what MuJoCo's clamp cannot
         follow: it clamps the servo's force *estimate* kv (ctrl - qvel) to the torque limit
         before the implicit step, and a ramp moves ctrl by max_accel dt / r per step, so the
         estimate jumps by kv max_accel dt / r. With the paper vehicle's former kv = 2e4 that
         is 205 N m per step at 1.78 m/s^2, past its 143 N m limit: the clamp breaks the implicit
         linearisation and the servos chatter at +-limit every other step (measured: both wheels
-        at +-143 N m in anti-phase, a 2.7 mrad heading drift over a 5 m straight). At this gain
-        the jump is at most 0.2 of the limit (`max_ramp_accel`). The cost is compliance: the
-        turn's steady torque needs a speed error torque / kv, r^2 d m V_P / (2 L^2 kv).
+        at +-143 N m in anti-phase, a 2.7 mrad heading drift over a 5 m straight; at 2.5 steps
+        a 5 m/s straight still drifted 8.7 mrad, at 5 steps 1e-11 rad). At this gain the jump
+        is at most 0.2 of the limit (`max_ramp_accel`). The cost, compliance (the turn's
+        steady torque needs a speed error torque / kv, r^2 d m V_P / (2 L^2 kv)), is what the
+        servo's load feedforward (``servo_feedforward``) removes.
         """
         if self.actuator_kv is not None:
             return float(self.actuator_kv)
