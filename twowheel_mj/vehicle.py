@@ -313,6 +313,16 @@ class VehicleParams:
         return cls()
 
     @classmethod
+    def plain_servo(cls) -> VehicleParams:
+        """The paper vehicle with a plain stiff velocity servo: kv = 2e4 N m s/rad, 150 N m, no
+        load feedforward. The slip study (docs/slip_study.md) was measured on it: its
+        compliance floor r^2 d m V_P / (2 L^2 kv) is one of the effects studied, and its sweeps
+        start with staircase ramps whose jumps saturate both servos alike. Ramped profiles
+        make this servo chatter (see `servo_gain`); use it with ``profile="step"``.
+        """
+        return cls(actuator_kv=20000.0, torque_limit=150.0, servo_feedforward=False)
+
+    @classmethod
     def indoor(cls) -> VehicleParams:
         """A small indoor robot, sized as a ROBOTIS TurtleBot3 Burger.
 
