@@ -731,7 +731,7 @@ API_CASES = [
         _program(Segment(1, 1, 1e300)), vehicle=c.vehicle)),
     _api("unstable", "indoor kv 1", r"at t = .* s \(segment 0\)", lambda c, t: simulate(
         Program((Segment(0.1, 0.1, 2.0),), half_width=0.08),
-        dataclasses.replace(_INDOOR, actuator_kv=1.0))),
+        dataclasses.replace(_INDOOR, actuator_kv=1.0), profile="step")),
     _api("unstable", "tiny timestep", "timestep", lambda c, t: simulate(
         c.program, VehicleParams(timestep=1e-300))),
     _api("output", "Trajectory.to_csv", "output folder", lambda c, t: c.trajectory.to_csv(
@@ -937,7 +937,8 @@ def test_unstable_physics_is_a_simulation_error_with_time_and_segment():
     """A run the physics cannot hold is refused as a ValueError subclass with where it failed."""
     program = Program((Segment(0.1, 0.1, 2.0),), half_width=0.08)
     with pytest.raises(SimulationError) as raised:
-        simulate(program, dataclasses.replace(_INDOOR, actuator_kv=1.0))
+        # a step command into a servo too stiff for these 16 g cm^2 wheels
+        simulate(program, dataclasses.replace(_INDOOR, actuator_kv=1.0), profile="step")
     assert raised.value.segment == 0 and 0.0 < raised.value.time <= 2.0
 
 

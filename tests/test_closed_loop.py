@@ -36,7 +36,7 @@ def test_duration_conditions_reproduce_simulate_exactly(vehicle) -> None:
     program = Program((Segment.straight(2.0), Segment.spin(1.0, half_width=L), Segment.halt(0.5)))
     segments = tuple(ClosedLoopSegment(s, Duration()) for s in program.segments)
     closed = simulate_closed_loop(program, vehicle=vehicle, judge="truth", segments=segments)
-    open_loop = simulate(program, vehicle=vehicle)
+    open_loop = simulate(program, vehicle=vehicle, profile="step")  # the closed loop's commands
     np.testing.assert_array_equal(closed.trajectory.t, open_loop.t)
     np.testing.assert_array_equal(closed.trajectory.pose, open_loop.pose)
     np.testing.assert_array_equal(closed.trajectory.segment, open_loop.segment)
@@ -82,7 +82,7 @@ def test_closed_loop_spin_ends_on_target_under_slip() -> None:
     vehicle = Vehicle.build(VehicleParams(friction=0.1))
     target = math.pi / 2
     program = Program((Segment.spin(target, wheel_speed=1.0, half_width=L), Segment.halt(0.5)))
-    open_loop = simulate(program, vehicle=vehicle)
+    open_loop = simulate(program, vehicle=vehicle, profile="step")  # the closed loop's commands
     open_miss = open_loop.theta[open_loop.segment_end_indices(2)[0]] - target
     closed = simulate_closed_loop(program, vehicle=vehicle, judge="truth").trajectory
     closed_miss = closed.theta[closed.segment_end_indices(2)[0]] - target

@@ -39,7 +39,7 @@ def test_simulate_completes_finite_or_refuses_up_front(vehicle, v_left, v_right,
     com_accel = kinematics.com_acceleration(v_left, v_right, 1.8, vehicle.geometry.com_offset)
     gentle = com_accel < 0.5 * vehicle.geometry.lateral_accel_limit
     try:
-        trajectory = simulate(program, vehicle=vehicle)
+        trajectory = simulate(program, vehicle=vehicle, profile="step")  # its timing below
     except SimulationError as error:
         # Physics may legitimately stop a violent run (a wheel hopping as it slides), saying
         # when and where; a gentle one (no-slip regime, half the friction limit) must finish.

@@ -39,7 +39,7 @@ def gl(vehicle):
 def drive(vehicle):
     """2 s of a CCW turn (V_L = 1, V_R = 2) from the origin, and its program."""
     program = Program((Segment(1.0, 2.0, 2.0),), half_width=vehicle.geometry.half_width)
-    return program, simulate(program, vehicle=vehicle)
+    return program, simulate(program, vehicle=vehicle, profile="step")  # timing as planned
 
 
 def _backend_in_a_fresh_process(**env):
@@ -94,7 +94,7 @@ def test_trails_and_overlay_change_the_picture(gl, vehicle, drive):
 
 def test_overlay_names_the_motion_type_as_motion_does(gl, vehicle):
     program = Program((Segment(1.0, -1.0, 1.0),), half_width=vehicle.geometry.half_width)
-    trajectory = simulate(program, vehicle=vehicle, record_every=50)
+    trajectory = simulate(program, vehicle=vehicle, record_every=50, profile="step")
     with render.VideoRenderer(trajectory, vehicle, program=program, options=SMALL) as renderer:
         lines = renderer.overlay_lines(len(trajectory) - 1)
     assert lines[1] == f"segment 1/1: {MotionType.VI}"  # Type VI (clockwise self-spin)
@@ -132,7 +132,7 @@ def test_interrupted_render_leaves_no_file(gl, vehicle, drive, tmp_path):
 
 def test_path_frames_count_the_segments(gl, vehicle):
     program = stadium(half_width=vehicle.geometry.half_width)
-    trajectory = simulate(program, vehicle=vehicle, record_every=25)
+    trajectory = simulate(program, vehicle=vehicle, record_every=25, profile="step")
     with render.VideoRenderer(trajectory, vehicle, program=program, options=SMALL) as renderer:
         assert renderer.frame(30.0).shape == (96, 160, 3)
 

@@ -147,21 +147,24 @@ def test_samples_land_on_segment_ends(vehicle, profile):
 def test_recorded_quantities_are_physical(vehicle):
     program, trajectory = drive(vehicle, 2.0, 1.0, 5.0)
     weight = vehicle.geometry.total_mass * vehicle.geometry.gravity
-    # In the steady turn the three contacts carry the weight: measured to 2e-16 (one rounding)
-    # at the last sample. 1e-10 allows a solver that stops at its tolerance (opt.tolerance
-    # 1e-8 on the constraint cost) on another build, and is still 1e6x below the 1e-4 that a
-    # 1 mm/s^2 vertical acceleration would give.
-    assert trajectory.normal_force[-1].sum() == pytest.approx(weight, rel=1e-10)
+    # The last sample of the cruise, before the ramp down to rest.
+    end = np.flatnonzero(trajectory.t <= analysis.steady_state(trajectory, 2.0, 1.0).window[1])[-1]
+    # In the steady turn the three contacts carry the weight: measured to 2e-16 (one rounding).
+    # 1e-10 allows a solver that stops at its tolerance (opt.tolerance 1e-8 on the constraint
+    # cost) on another build, and is still 1e6x below the 1e-4 that a 1 mm/s^2 vertical
+    # acceleration would give.
+    assert trajectory.normal_force[end].sum() == pytest.approx(weight, rel=1e-10)
     # At the settled start the caster carries the statics' share f_c: measured 1.9e-6 off
     # (the soft contacts' micrometre penetration moves the contact points); 1e-5 is 5x that.
     caster_share = trajectory.normal_force[0, 2] / weight
     assert caster_share == pytest.approx(vehicle.geometry.caster_share, abs=1e-5)
-    # Wheel speeds follow the command V / r in the cruise (the last sample before the ramp
-    # down): the load feedforward gives the turn's torque, so the speed error is what is left.
-    end = np.flatnonzero(trajectory.t <= analysis.steady_state(trajectory, 2.0, 1.0).window[1])[-1]
+    # Wheel speeds follow the command V / r in the cruise: the load feedforward gives the
+    # turn's torque, so what is left is creep (measured 2e-6); 3e-4 is the plain servo's bound.
     np.testing.assert_allclose(trajectory.wheel_speed[end], trajectory.ctrl[end], rtol=3e-4)
-    # Both wheel centres sit on one rigid axle: the track is 2 L to rounding (measured 2e-15).
-    track = np.linalg.norm(trajectory.left - trajectory.right, axis=1)
+    # Both wheel centres sit on one rigid axle: up to the cruise's end the track is 2 L to
+    # rounding (measured 2e-15); braking to rest pitches and rolls the chassis by micro-radians,
+    # which shortens the ground projection by up to 4e-11 relative.
+    track = np.linalg.norm(trajectory.left[: end + 1] - trajectory.right[: end + 1], axis=1)
     np.testing.assert_allclose(track, 2 * vehicle.geometry.half_width, rtol=1e-12)
 
 
@@ -197,13 +200,14 @@ def test_bad_record_every(vehicle, bad):
 
 
 def test_divergence_is_an_error_with_time_and_segment():
-    vehicle = Vehicle.build()
+    vehicle = Vehicle.build(VehicleParams.plain_servo())
     # Explicit Euler cannot integrate the kv = 2e4 servo damping at 2 ms (kv dt >> wheel
-    # inertia) once the torque limit that bounds it is lifted: MuJoCo flags a bad qacc.
+    # inertia) once the torque limit that bounds it is lifted: a step command makes MuJoCo
+    # flag a bad qacc at once.
     vehicle.model.opt.integrator = 0  # mjINT_EULER
     vehicle.model.actuator_forcelimited[:] = 0
     with pytest.raises(SimulationError, match=r"at t = 0.000 s \(segment 0\).*BADQACC.*diverged"):
-        simulate(Program((Segment(1.0, 1.0, 2.0),)), vehicle=vehicle)
+        simulate(Program((Segment(1.0, 1.0, 2.0),)), vehicle=vehicle, profile="step")
 
 
 def test_tipping_vehicle_is_reported():

@@ -104,7 +104,9 @@ def test_bad_inputs_name_themselves(call, match):
 
 def test_creep_floor_is_the_servo_compliance():
     """Below the limit the yaw-rate error is r^2 d m V_P / (2 L^2 kv), whatever the radius."""
-    result = sweep.run_sweep({"radius": [3.6, 10.8], "speed": [1.0, 3.0]}, duration=6.0)
+    result = sweep.run_sweep(
+        {"radius": [3.6, 10.8], "speed": [1.0, 3.0]}, duration=6.0, base=VehicleParams.plain_servo()
+    )  # the stiff servo, no feedforward
     geometry_d = 200 * 0.4 / 220  # whole-vehicle CoM offset (m)
     for row in result.rows:
         predicted = slip.servo_yaw_rate_error(

@@ -56,7 +56,7 @@ def test_sweep_rows_measure_the_physics_of_their_own_case():
     # is far beyond its inner-wheel limit (2.9 m/s^2) and slides, mu = 1 is at its knee (between
     # the inner-wheel 5.9 and the simple 7.4 m/s^2, docs/slip_study.md).
     grid = {"radius": [5.4], "speed": [2.0, 6.0], "friction": [0.5, 1.0]}
-    plain = VehicleParams(servo_feedforward=False)  # the servo floor needs the plain servo
+    plain = VehicleParams.plain_servo()  # the slip study's vehicle: its servo floor is studied
     result = sweep.run_sweep(grid, base=plain, duration=4.0, ramp=1.0)
     geometry = Vehicle.build().geometry
     cases = sweep.expand_grid(grid, base=plain, duration=4.0, ramp=1.0)

@@ -19,6 +19,8 @@ __all__ = [
     "fit_circle",
     "pose_errors",
     "segment_ends",
+    "reference_errors",
+    "reference_trajectory",
     "steady_state",
 ]
 
@@ -194,6 +196,30 @@ def _wheels_settled(trajectory: Trajectory, window: np.ndarray) -> bool:
     command = trajectory.ctrl[window]
     lag = np.abs(trajectory.wheel_speed[window] - command)
     return bool(np.all(lag <= SETTLED_REL * np.abs(command) + SETTLED_ABS))
+
+
+def reference_errors(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Position error (m) and heading error (rad) of every sample against the kinematics of
+    the commands actually sent (``trajectory.reference``), each shape (N,).
+
+    Raises:
+      ValueError: the trajectory carries no reference (loaded from an older file).
+    """
+    if trajectory.reference is None:
+        raise ValueError("the trajectory has no reference (kinematics of its commands)")
+    distance = np.linalg.norm(trajectory.pose[:, :2] - trajectory.reference[:, :2], axis=1)
+    return distance, trajectory.theta - trajectory.reference[:, 2]
+
+
+def reference_trajectory(trajectory: Trajectory) -> KinematicTrajectory:
+    """``trajectory.reference`` as a `KinematicTrajectory` (P and both wheel points) at the
+    trajectory's sample times: the closed form to draw beside the physics."""
+    if trajectory.reference is None:
+        raise ValueError("the trajectory has no reference (kinematics of its commands)")
+    left, right = kinematics.wheel_points(trajectory.reference, trajectory.half_width)
+    return KinematicTrajectory(
+        trajectory.t, trajectory.reference, left, right, trajectory.segment
+    )
 
 
 def pose_errors(trajectory: Trajectory, program: Program) -> tuple[np.ndarray, np.ndarray]:

@@ -29,6 +29,8 @@ Transitions between segments (ramp profile):
 
 Starts: ``"rest"`` ramps the first segment up from rest; ``"at-speed"`` starts the vehicle in the
 first segment's steady motion (`twowheel_mj.stepping.SingleEngine.set_motion`), with no ramp-up.
+Ends: ``"rest"`` ramps the last segment down to rest; ``"at-speed"`` ends the run while it still
+holds its speeds (a single drive, as the paper's simulations), so nothing brakes.
 
 ROS 2 ``diff_drive_controller`` bounds the twist instead: ``linear.x.max_acceleration`` (m/s^2
 of V_P) and ``angular.z.max_acceleration`` (rad/s^2 of omega). Our per-wheel limit A bounds
@@ -226,6 +228,7 @@ def profile_program(
     profile: str = "ramp",
     transition: str = "stop",
     start: str = "rest",
+    end: str = "rest",
     max_accel: float | None = None,
 ) -> CommandProfile:
     """The commands that drive ``program``: its segments under a motion profile.
@@ -236,6 +239,8 @@ def profile_program(
       transition: ``"stop"`` or ``"blend"`` between segments (ramp profile; see the module
         docstring).
       start: ``"rest"`` or ``"at-speed"`` (the vehicle starts in segment 0's steady motion).
+      end: ``"rest"`` (ramp down to rest) or ``"at-speed"`` (the last segment's speeds hold to
+        its end, as the paper's single-segment runs: no braking).
       max_accel: most acceleration of either wheel's contact point (m/s^2, > 0); needed for
         the ramp profile.
 
@@ -246,6 +251,7 @@ def profile_program(
     _choice("profile", profile, PROFILES)
     _choice("transition", transition, TRANSITIONS)
     _choice("start", start, STARTS)
+    _choice("end", end, STARTS)
     if not isinstance(program, Program):
         raise ValueError(f"program must be a Program, got {type(program).__name__}")
     speeds = np.array([(s.v_left, s.v_right) for s in program.segments], dtype=float)
@@ -258,7 +264,9 @@ def profile_program(
             raise ValueError("the ramp profile needs max_accel (m/s^2)")
         accel = finite_number("max_accel", max_accel, "m/s^2", minimum=0.0, strict=True)
         build = _stop_knots if transition == "stop" else _blend_knots
-        times, knots, labels, ends = build(speeds, durations, accel, at_speed=start == "at-speed")
+        times, knots, labels, ends = build(
+            speeds, durations, accel, at_speed=start == "at-speed", keep_going=end == "at-speed"
+        )
     return CommandProfile(
         times=np.asarray(times, dtype=float),
         speeds=np.asarray(knots, dtype=float).reshape(-1, 2),
@@ -288,23 +296,37 @@ def _step_knots(speeds: np.ndarray, durations: np.ndarray):
     return times, knots, labels, np.cumsum(durations)
 
 
-def _stop_knots(speeds: np.ndarray, durations: np.ndarray, accel: float, *, at_speed: bool):
-    """Each segment: ramp up, hold, ramp down; command time = planned duration."""
+def _stop_knots(
+    speeds: np.ndarray, durations: np.ndarray, accel: float, *, at_speed: bool, keep_going: bool
+):
+    """Each segment: ramp up, hold, ramp down; command time = planned duration. With
+    ``at_speed`` segment 0 starts at speed, with ``keep_going`` the last one ends at speed."""
     zero = np.zeros(2)
     times, knots, labels, ends = [0.0], [speeds[0] if at_speed else zero], [], []
     t = 0.0
+    last = len(speeds) - 1
     for k, (v, d) in enumerate(zip(speeds, durations, strict=True)):
         top = float(np.max(np.abs(v)))
         ramp = top / accel
+        up = not (k == 0 and at_speed)  # ramp up from rest at the start
+        down = not (k == last and keep_going)  # ramp down to rest at the end
         if top == 0.0 or d == 0.0:  # a halt (or an empty segment): hold still
-            points = [(t + d, zero)]
-        elif k == 0 and at_speed:
+            points = [(t + d, v if not down else zero)]
+        elif not up and not down:  # tau = d
+            points = [(t + d, v)]
+        elif not up:  # from speed: tau = (d - ramp/2) + ramp/2
             if d < ramp / 2:
                 raise ValueError(
                     f"segments[0] lasts {d:.4g} s, too short to stop from speed at max_accel "
                     f"{accel:g} m/s^2 (needs {ramp / 2:.4g} s): raise max_accel or start at rest"
                 )
             points = [(t + d - ramp / 2, v), (t + d + ramp / 2, zero)]
+        elif not down:  # to speed: tau = ramp/2 + (d - ramp/2), or a ramp of peak p: p^2 ramp/2
+            if d >= ramp / 2:
+                points = [(t + ramp, v), (t + d + ramp / 2, v)]
+            else:
+                peak = math.sqrt(2 * d / ramp)
+                points = [(t + peak * ramp, peak * v)]
         elif d >= ramp:  # trapezoid: tau = ramp/2 + (d - ramp) + ramp/2 = d
             points = [(t + ramp, v), (t + d, v), (t + d + ramp, zero)]
         else:  # triangle with peak p: tau = p^2 ramp = d
@@ -319,12 +341,14 @@ def _stop_knots(speeds: np.ndarray, durations: np.ndarray, accel: float, *, at_s
     return times, knots, labels, ends
 
 
-def _blend_knots(speeds: np.ndarray, durations: np.ndarray, accel: float, *, at_speed: bool):
+def _blend_knots(
+    speeds: np.ndarray, durations: np.ndarray, accel: float, *, at_speed: bool, keep_going: bool
+):
     """Linear blends of width max|dV| / accel centred on the planned boundaries."""
     n = len(speeds)
     zero = np.zeros(2)
     before = [speeds[0] if at_speed else zero, *speeds]  # speeds before each boundary
-    after = [*speeds, zero]
+    after = [*speeds, speeds[-1] if keep_going else zero]
     widths = [float(np.max(np.abs(b - a))) / accel for a, b in zip(before, after, strict=True)]
     shift = widths[0] / 2  # the first ramp starts at t = 0
     bounds = shift + np.concatenate([[0.0], np.cumsum(durations)])

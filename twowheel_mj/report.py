@@ -301,12 +301,14 @@ def run_case(
     plan = program.sample(0.02)
     accel = float(kinematics.com_acceleration(v_left, v_right, length, vehicle.geometry.com_offset))
     try:
-        trajectory = simulate(program, vehicle=vehicle)
+        # Ramped from rest, ending while it still holds its speeds, as the paper's runs: the
+        # physics is compared with the kinematics of the commands it was sent.
+        trajectory = simulate(program, vehicle=vehicle, end="at-speed")
     except SimulationError as error:
         run = analysis.CaseRun(v_left, v_right, plan, None, str(error))
         return CaseResult(experiment, run, None, None, 0, accel)
-    run = analysis.CaseRun(v_left, v_right, plan, trajectory)
-    distance, heading = analysis.pose_errors(trajectory, program)
+    run = analysis.CaseRun(v_left, v_right, analysis.reference_trajectory(trajectory), trajectory)
+    distance, heading = analysis.reference_errors(trajectory)
     steady = None
     kind = classify(v_left, v_right)
     if kind is not MotionType.V:  # a halt has no rate or radius to measure

@@ -165,6 +165,7 @@ def plan_run(
     profile: str = "ramp",
     transition: str = "stop",
     start: str = "rest",
+    end: str = "rest",
     max_accel: float | None = None,
     check_half_width: bool = True,
 ) -> RunPlan:
@@ -174,7 +175,7 @@ def plan_run(
       program: the plan.
       vehicle: the vehicle it runs on.
       record_every: sample period (physics steps).
-      profile, transition, start: the motion profile (`twowheel_mj.profiles`).
+      profile, transition, start, end: the motion profile (`twowheel_mj.profiles`).
       max_accel: wheel acceleration limit of the ramp profile (m/s^2); default the vehicle's
         `VehicleParams.accel_limit`.
       check_half_width: refuse a program planned for another L.
@@ -187,8 +188,9 @@ def plan_run(
     if max_accel is None:
         max_accel = vehicle.params.accel_limit
     command = profile_program(
-        program, profile=profile, transition=transition, start=start, max_accel=max_accel
-    )
+        program, profile=profile, transition=transition, start=start, end=end,
+        max_accel=max_accel,
+    )  # fmt: skip
     check_recording_size(
         command.duration, vehicle, record_every=record_every, n_segments=len(program.segments)
     )
@@ -235,6 +237,7 @@ def simulate(
     profile: str = "ramp",
     transition: str = "stop",
     start: str = "rest",
+    end: str = "rest",
     max_accel: float | None = None,
     check_half_width: bool = True,
 ) -> Trajectory:
@@ -256,6 +259,8 @@ def simulate(
       profile: ``"ramp"`` (default) or ``"step"`` (the paper's jumps, torque-limited starts).
       transition: ``"stop"`` (default) or ``"blend"`` between segments.
       start: ``"rest"`` (default) or ``"at-speed"`` (in the first segment's steady motion).
+      end: ``"rest"`` (default: ramp down to rest) or ``"at-speed"`` (stop recording while the
+        last segment still holds its speeds).
       max_accel: wheel acceleration limit (m/s^2); default the vehicle's ``accel_limit``.
       check_half_width: refuse a program planned for another L.
 
@@ -270,7 +275,7 @@ def simulate(
     vehicle = _vehicle(params, vehicle)
     plan = plan_run(
         program, vehicle, record_every=record_every, profile=profile, transition=transition,
-        start=start, max_accel=max_accel, check_half_width=check_half_width,
+        start=start, end=end, max_accel=max_accel, check_half_width=check_half_width,
     )  # fmt: skip
     return run_plan(plan, vehicle, record_every=record_every, max_wheel_lift=max_wheel_lift)
 

@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     program = Program(
         (segment,), half_width=vehicle.geometry.half_width, pose0=(0.0, 0.0, args.heading)
     )
-    trajectory = simulate(program, vehicle=vehicle)
+    trajectory = simulate(program, vehicle=vehicle, end="at-speed")
     steady = analysis.steady_state(trajectory, args.vl, args.vr)
     planned_end = program.waypoints()[-1]
     measured_end = trajectory.pose[-1]
