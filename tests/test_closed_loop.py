@@ -35,8 +35,10 @@ def test_duration_conditions_reproduce_simulate_exactly(vehicle) -> None:
     # same steps, same samples, bit for bit.
     program = Program((Segment.straight(2.0), Segment.spin(1.0, half_width=L), Segment.halt(0.5)))
     segments = tuple(ClosedLoopSegment(s, Duration()) for s in program.segments)
-    closed = simulate_closed_loop(program, vehicle=vehicle, judge="truth", segments=segments)
-    open_loop = simulate(program, vehicle=vehicle, profile="step")  # the closed loop's commands
+    closed = simulate_closed_loop(
+        program, vehicle=vehicle, judge="truth", segments=segments, profile="step"
+    )
+    open_loop = simulate(program, vehicle=vehicle, profile="step")
     np.testing.assert_array_equal(closed.trajectory.t, open_loop.t)
     np.testing.assert_array_equal(closed.trajectory.pose, open_loop.pose)
     np.testing.assert_array_equal(closed.trajectory.segment, open_loop.segment)
@@ -91,11 +93,15 @@ def test_closed_loop_spin_ends_on_target_under_slip() -> None:
 
 
 def test_heading_hold_and_lead_beat_pure_closed_loop_on_the_bowtie(vehicle) -> None:
-    # Pure closed loop lets each switch's coast (0.11 rad after a spin) pile up: 1.96 m closure
-    # measured. A 0.2 s stop lead takes it to 0.03 m (measured). Assert a 10x gain.
+    # With step commands, pure closed loop lets each switch's coast (0.11 rad after a spin)
+    # pile up: 2.03 m closure measured. A 0.2 s stop lead takes it to 0.06 m (measured).
+    # Assert a 10x gain.
     program = bowtie()
-    pure = simulate_closed_loop(program, vehicle=vehicle, judge="odometry").trajectory
-    lead = simulate_closed_loop(program, vehicle=vehicle, judge="odometry", stop_lead=0.2)
+    pure = simulate_closed_loop(program, vehicle=vehicle, judge="odometry", profile="step")
+    pure = pure.trajectory
+    lead = simulate_closed_loop(
+        program, vehicle=vehicle, judge="odometry", stop_lead=0.2, profile="step"
+    )
     end = program.waypoints()[-1, :2]
     pure_error = np.hypot(*(pure.pose[-1, :2] - end))
     lead_error = np.hypot(*(lead.trajectory.pose[-1, :2] - end))
@@ -144,9 +150,15 @@ def test_condition_validation() -> None:
 
 
 def test_path_cli_closed_loop(capsys) -> None:
-    assert main(["path", "bowtie", "--closed-loop", "odometry", "--stop-lead", "0.2"]) == 0
+    assert main(["path", "bowtie", "--closed-loop", "odometry"]) == 0
     closure = float(capsys.readouterr().out.split("closure error ")[1].split(" m")[0])
-    assert closure < 0.1  # 0.0294 m measured (docs/odometry_calibration.md)
+    # Ramps that decelerate into each target: 3.3 mm measured (benchmarks/closed_loop_table.py);
+    # the bound for odometry at mu = 1 is 1 cm.
+    assert closure < 0.01
+    argv = ["path", "bowtie", "--closed-loop", "odometry", "--profile", "step", "--stop-lead", "0.2"]
+    assert main(argv) == 0
+    closure = float(capsys.readouterr().out.split("closure error ")[1].split(" m")[0])
+    assert closure < 0.1  # step commands with a 0.2 s lead: 0.059 m measured
     assert main(["path", "bowtie", "--closed-loop", "sideways"]) == 2
     err = capsys.readouterr().err
     assert "invalid choice" in err and err.count("\n") == 1

@@ -9,7 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from twowheel_mj.stepping import ServoFeedforward
 from twowheel_mj.vehicle import (
+    Vehicle,
     VehicleIndex,
     VehicleParams,
     make_model,
@@ -26,12 +28,14 @@ def _warnings(data: mujoco.MjData) -> int:
 def _drive(
     model: mujoco.MjModel, v_l: float, v_r: float, seconds: float
 ) -> tuple[mujoco.MjData, VehicleIndex]:
-    """Drives both servos at ctrl = V / r (V in m/s) for ``seconds``."""
+    """Drives both wheels at V / r (V in m/s) for ``seconds``, through the runner's servo model
+    (the velocity servos plus the steady load torque as feedforward, `ServoFeedforward`)."""
     ix = VehicleIndex.from_model(model)
-    r = read_geometry(model).wheel_radius
+    geometry = read_geometry(model)
+    r = geometry.wheel_radius
+    servo = ServoFeedforward(Vehicle(model, ix, geometry, VehicleParams()))
     data = mujoco.MjData(model)
-    data.ctrl[ix.left_motor] = v_l / r
-    data.ctrl[ix.right_motor] = v_r / r
+    data.ctrl[[ix.left_motor, ix.right_motor]] = servo(np.array([v_l / r, v_r / r]))
     mujoco.mj_step(model, data, nstep=round(seconds / model.opt.timestep))
     return data, ix
 

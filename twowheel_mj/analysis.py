@@ -217,9 +217,7 @@ def reference_trajectory(trajectory: Trajectory) -> KinematicTrajectory:
     if trajectory.reference is None:
         raise ValueError("the trajectory has no reference (kinematics of its commands)")
     left, right = kinematics.wheel_points(trajectory.reference, trajectory.half_width)
-    return KinematicTrajectory(
-        trajectory.t, trajectory.reference, left, right, trajectory.segment
-    )
+    return KinematicTrajectory(trajectory.t, trajectory.reference, left, right, trajectory.segment)
 
 
 def pose_errors(trajectory: Trajectory, program: Program) -> tuple[np.ndarray, np.ndarray]:

@@ -218,8 +218,11 @@ class _SegmentController:
         timeout_margin: float,
         planned_starts: list[tuple[float, float]] | None,
         stop_lead: float,
+        accel: float | None = None,
     ):
         self._lead = stop_lead
+        self._accel = accel
+        self._scale = 0.0
         self.segments = segments
         self._planned_starts = planned_starts
         self.judge = judge
@@ -263,6 +266,7 @@ class _SegmentController:
         else:
             _, _, theta, distance = self._judged()
         self._start = (self._time, distance, theta)
+        self._scale = 0.0
 
     def _finished(self) -> bool:
         item = self.segments[self.segment]
@@ -285,6 +289,36 @@ class _SegmentController:
             direction = math.copysign(1.0, item.segment.center_speed() or 1.0)
             return direction * (dx * math.cos(theta) + dy * math.sin(theta)) <= 0.0
         return elapsed >= item.segment.duration - 0.5 * self._dt
+
+    def _remaining(self) -> float:
+        """Command time left in the running segment (s): what is left of its condition over
+        the rate it is covered at full speed (|V_P| or |omega|)."""
+        item = self.segments[self.segment]
+        x, y, theta, distance = self._judged()
+        t0, d0, theta_start = self._start
+        end, segment = item.end, item.segment
+        speed, rate = abs(segment.center_speed()), abs(segment.yaw_rate(self._half_width))
+        if isinstance(end, Distance) and speed > 0:
+            return (end.distance - (distance - d0)) / speed
+        if isinstance(end, HeadingChange) and rate > 0:
+            progress = math.copysign(1.0, end.change) * (theta - theta_start)
+            return (abs(end.change) - progress) / rate
+        if isinstance(end, Arrive) and speed > 0:
+            direction = math.copysign(1.0, segment.center_speed() or 1.0)
+            along = (end.point[0] - x) * math.cos(theta) + (end.point[1] - y) * math.sin(theta)
+            return direction * along / speed
+        return segment.duration - (self._time - t0)
+
+    def _ramp_scale(self, top: float) -> float:
+        """The speed scale s of a ramp that stops on the target: s rises at most by dt / T_r a
+        step (T_r = top speed / max_accel) and never exceeds sqrt(2 tau / T_r), the speed from
+        which a ramp down at the limit covers the command time tau still left; re-planned
+        from the judged progress every step."""
+        ramp = top / self._accel
+        floor = self._dt / ramp  # keep creeping towards a target the physics fell short of
+        stop = math.sqrt(max(2.0 * self._remaining() / ramp, 0.0))
+        self._scale = min(1.0, self._scale + self._dt / ramp, max(stop, floor))
+        return self._scale
 
     def _timed_out(self) -> bool:
         limit = self._timeout_factor * self.segments[self.segment].segment.duration
@@ -329,6 +363,10 @@ class _SegmentController:
             return None
         item = self.segments[self.segment]
         v_left, v_right = item.segment.v_left, item.segment.v_right
+        top = max(abs(v_left), abs(v_right))
+        if self._accel is not None and top > 0:
+            scale = self._ramp_scale(top)
+            v_left, v_right = scale * v_left, scale * v_right
         if self._gain is not None and item.hold_heading is not None and v_left == v_right:
             error = math.remainder(item.hold_heading - self._judged()[2], 2.0 * math.pi)
             limit = abs(v_left) / (2.0 * self._half_width)
@@ -364,6 +402,8 @@ def simulate_closed_loop(
     heading_gain: float | None = None,
     reference: Literal["plan", "segment"] = "plan",
     stop_lead: float = 0.0,
+    profile: str = "ramp",
+    max_accel: float | None = None,
     seed: int | None = 0,
     record_every: int = 5,
     timeout_factor: float = 3.0,
@@ -384,6 +424,13 @@ def simulate_closed_loop(
       reference: measure the conditions from the planned segment start ("plan") or from the
         judged pose where the segment began ("segment"); see the module docstring.
       stop_lead: anticipation of the coast after a switch (s, >= 0); see the module docstring.
+        Needed only with ``profile="step"``.
+      profile: ``"ramp"`` (default): each segment ramps up at ``max_accel`` and ramps down into
+        its target, the ramp re-planned from the judged progress every step, so it ends on
+        its condition at rest; ``"step"``: the segment's speeds from its first step (the
+        servos' torque limit sets the switches).
+      max_accel: wheel acceleration limit of the ramp (m/s^2); default the vehicle's
+        ``accel_limit``.
       seed: encoder noise seed.
       record_every: sample period (physics steps).
       timeout_factor, timeout_margin: a segment still running after
@@ -400,6 +447,17 @@ def simulate_closed_loop(
     if heading_gain is not None:
         heading_gain = finite_number("heading_gain", heading_gain, "1/s", minimum=0, strict=True)
     stop_lead = finite_number("stop_lead", stop_lead, "s", minimum=0.0)
+    if profile not in ("ramp", "step"):
+        raise ValueError(f"profile must be 'ramp' or 'step', got {profile!r}")
+    if profile == "ramp" and stop_lead > 0:
+        raise ValueError(
+            f"stop_lead = {stop_lead:g} s is for step commands: a ramp ends on its target by "
+            "decelerating into it (use profile='step' with a stop lead)"
+        )
+    accel = None
+    if profile == "ramp":
+        accel = vehicle.params.accel_limit if max_accel is None else finite_number(
+            "max_accel", max_accel, "m/s^2", minimum=0.0, strict=True)  # fmt: skip
     moving = [seg.duration for seg in program.segments if seg.v_left or seg.v_right]
     if moving and stop_lead >= min(moving):
         # a lead as long as a segment would end it before it moves (a closure of 0 from a
@@ -442,6 +500,7 @@ def simulate_closed_loop(
         timeout_margin=timeout_margin,
         planned_starts=planned_starts,
         stop_lead=stop_lead,
+        accel=accel,
     )
     limit = sum(timeout_factor * s.segment.duration + timeout_margin for s in segments)
     trajectory, steps = simulate_controlled(

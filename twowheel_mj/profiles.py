@@ -126,6 +126,15 @@ class CommandProfile:
         frac = np.clip(frac, 0.0, 1.0)[..., None]
         return self.speeds[index] + frac * (self.speeds[index + 1] - self.speeds[index])
 
+    def slope_at(self, t: np.ndarray) -> np.ndarray:
+        """Rate of change of the commanded (V_L, V_R) (m/s^2) at times t (s), shape
+        t.shape + (2,); right-continuous at a knot (0 across a jump's zero-width interval)."""
+        t = np.asarray(t, dtype=float)
+        index = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        width = (self.times[index + 1] - self.times[index])[..., None]
+        rise = self.speeds[index + 1] - self.speeds[index]
+        return np.where(width > 0, rise / np.where(width > 0, width, 1.0), 0.0)
+
     def schedule(self, timestep: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The per-physics-step staircase: (starts (K + 1,), speeds (K, 2) m/s, segment (K,)).
 

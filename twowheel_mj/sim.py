@@ -109,6 +109,8 @@ class RunPlan:
       profile: the `CommandProfile` the commands sample (None for the plain step schedule).
       initial_speeds: (V_L, V_R) (m/s) the vehicle moves at when the run starts: (0, 0) at
         rest, the first segment's at speed.
+      accels: the commands' planned rate of change per piece (rad/s^2), shape (K, 2), for the
+        servo's load feedforward; None for the step profile (its commands jump).
     """
 
     starts: np.ndarray
@@ -118,6 +120,7 @@ class RunPlan:
     n_segments: int
     profile: CommandProfile | None = None
     initial_speeds: tuple[float, float] = (0.0, 0.0)
+    accels: np.ndarray | None = None
 
     @property
     def total_steps(self) -> int:
@@ -125,7 +128,7 @@ class RunPlan:
 
     def schedule(self) -> Schedule:
         """A fresh open-loop command source for this plan."""
-        return Schedule(self.starts, self.commands, self.segment)
+        return Schedule(self.starts, self.commands, self.segment, self.accels)
 
     def timing_key(self) -> tuple:
         """Plans with equal keys sample at the same steps (they can share a batch)."""
@@ -197,6 +200,7 @@ def plan_run(
     timestep = float(vehicle.model.opt.timestep)
     radius = vehicle.geometry.wheel_radius
     n = len(program.segments)
+    accels = None
     if profile == "step":  # one piece per segment, boundaries on the nearest step
         starts = _schedule(program, timestep)
         commands = np.array([(s.v_left / radius, s.v_right / radius) for s in program.segments])
@@ -204,7 +208,10 @@ def plan_run(
     else:
         starts, speeds, segment = command.schedule(timestep)
         commands = speeds / radius
-    return RunPlan(starts, commands, segment, program.pose0, n, command, command.initial_speeds)
+        accels = command.slope_at((starts[:-1] + 0.5) * timestep) / radius
+    return RunPlan(
+        starts, commands, segment, program.pose0, n, command, command.initial_speeds, accels
+    )
 
 
 def settled_data(vehicle: Vehicle, pose0: tuple[float, float, float]) -> mujoco.MjData:

@@ -101,10 +101,11 @@ class CommandSource(Protocol):
     done: bool
     """True once the source has no more commands: the run ends."""
 
-    def command(self) -> tuple[np.ndarray, int, int]:
-        """(ctrl, segment, hold): wheel servo commands (left, right) (rad/s), shape (2,) or
-        (nsim, 2); the segment they belong to; how many physics steps they hold (>= 1) before
-        the source needs to see the sensors again."""
+    def command(self) -> tuple[np.ndarray, np.ndarray | None, int, int]:
+        """(ctrl, accel, segment, hold): wheel speed commands (left, right) (rad/s), shape (2,)
+        or (nsim, 2); their rate of change (rad/s^2, same shape) when the source plans it, else
+        None; the segment they belong to; how many physics steps they hold (>= 1) before the
+        source needs to see the sensors again."""
 
     def observe(self, step: int, sensordata: np.ndarray) -> bool:
         """Read the sensors after ``step`` steps, when the last command's hold ran out; True
@@ -120,11 +121,15 @@ class Schedule:
       commands: wheel servo commands per piece (rad/s), shape (K, 2), or (K, nsim, 2) for a
         batch whose simulations share the timing.
       segment: program segment of each piece, shape (K,) int (non-decreasing).
+      accels: the commands' planned rate of change per piece (rad/s^2), shaped as
+        ``commands``; None for commands that jump (the servo's load feedforward then leaves
+        out the inertial torque).
     """
 
     starts: np.ndarray
     commands: np.ndarray
     segment: np.ndarray
+    accels: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self._starts = [int(v) for v in self.starts]
@@ -140,9 +145,10 @@ class Schedule:
         while self._piece < last and self._starts[self._piece + 1] <= self._starts[self._piece]:
             self._piece += 1
 
-    def command(self) -> tuple[np.ndarray, int, int]:
+    def command(self) -> tuple[np.ndarray, np.ndarray | None, int, int]:
         k = self._piece
-        return self.commands[k], self._segments[k], self._starts[k + 1] - self._starts[k]
+        accel = None if self.accels is None else self.accels[k]
+        return self.commands[k], accel, self._segments[k], self._starts[k + 1] - self._starts[k]
 
     def observe(self, step: int, sensordata: np.ndarray) -> bool:
         """At the end of a piece: True when the next piece belongs to another segment."""
@@ -209,9 +215,9 @@ class ControllerSource:
         self._next = self.controller.command()
         self.done = self._next is None
 
-    def command(self) -> tuple[np.ndarray, int, int]:
+    def command(self) -> tuple[np.ndarray, np.ndarray | None, int, int]:
         ctrl = (0.0, 0.0) if self._next is None else self._next
-        return np.asarray(ctrl, dtype=float), self._segment, 1
+        return np.asarray(ctrl, dtype=float), None, self._segment, 1
 
     def observe(self, step: int, sensordata: np.ndarray) -> bool:
         ended = self.controller.observe(step * self._dt, *self._reading(sensordata))
@@ -327,8 +333,11 @@ class ServoFeedforward:
         F_L + F_R = m omega^2 d,    L (F_R - F_L) = -d m omega^2 R = -d m V_P omega
 
     so F_L,R = (m d / 2) (omega^2 +- V_P omega / L), from eqs. (5)-(7) of the commanded speeds.
-    The servo is sent ctrl + r F / kv (rad/s): the speed plus the error that makes the torque.
-    Exact for steady rolling without slip; accelerations and slip are left to the loop.
+    A planned acceleration (a_P of P, alpha of the heading) adds m a_P / 2 -+ I_P alpha / (2 L)
+    to the forces and I_w a / r to each wheel's torque (I_P the yaw inertia about P, I_w the
+    wheel's spin inertia). The servo is sent ctrl + tau / kv (rad/s), tau = r F (+ I_w a / r):
+    the speed plus the error that makes the torque. Exact for rolling without slip; slip and
+    unplanned jumps are left to the loop.
 
     Args:
       vehicle: its compiled geometry (m, d, r, L) and servo gain (read from the model).
@@ -342,9 +351,13 @@ class ServoFeedforward:
         self._r, self._length = g.wheel_radius, g.half_width
         self._md = g.total_mass * -g.com_offset  # m d, d > 0 behind the axle (kg m)
         self._gain = g.wheel_radius / kv  # servo command per unit wheel force (r / kv)
+        self._mass = g.total_mass
+        self._yaw_inertia = vehicle.params.yaw_inertia  # I_P (kg m^2)
+        self._spin = vehicle.params.wheel_spin_inertia / kv  # per unit wheel accel (rad/s^2)
 
-    def __call__(self, ctrl: np.ndarray) -> np.ndarray:
-        """Servo commands (rad/s) for wheel-speed commands ``ctrl`` (rad/s), shape (..., 2)."""
+    def __call__(self, ctrl: np.ndarray, accel: np.ndarray | None = None) -> np.ndarray:
+        """Servo commands (rad/s) for wheel-speed commands ``ctrl`` (rad/s), shape (..., 2),
+        changing at ``accel`` (rad/s^2, same shape, or None)."""
         if not self.enabled:
             return ctrl
         ctrl = np.asarray(ctrl, dtype=float)
@@ -353,8 +366,19 @@ class ServoFeedforward:
         rate = (v_right - v_left) / (2.0 * self._length)
         half = 0.5 * self._md * self._gain
         common, differential = half * rate * rate, half * speed * rate / self._length
+        if accel is not None:
+            accel = np.asarray(accel, dtype=float)
+            a_left, a_right = accel[..., 0] * self._r, accel[..., 1] * self._r
+            alpha = (a_right - a_left) / (2.0 * self._length)
+            common = common + 0.25 * self._mass * (a_left + a_right) * self._gain
+            differential = (
+                differential - self._yaw_inertia * alpha / (2 * self._length) * self._gain
+            )
+            spin = self._spin * accel
+        else:
+            spin = 0.0
         return np.stack([ctrl[..., 0] + common + differential,
-                         ctrl[..., 1] + common - differential], axis=-1)  # fmt: skip
+                         ctrl[..., 1] + common - differential], axis=-1) + spin  # fmt: skip
 
 
 class SingleEngine:
@@ -413,9 +437,10 @@ class SingleEngine:
         self.set_ctrl(np.array([v_left, v_right]) / geometry.wheel_radius)
         mujoco.mj_forward(model, data)
 
-    def set_ctrl(self, ctrl: np.ndarray) -> None:
-        """Command wheel speeds ``ctrl`` (left, right) (rad/s) through the servo model."""
-        self.data.ctrl[self._motors] = self._servo(ctrl)
+    def set_ctrl(self, ctrl: np.ndarray, accel: np.ndarray | None = None) -> None:
+        """Command wheel speeds ``ctrl`` (left, right) (rad/s), changing at ``accel``
+        (rad/s^2, or None), through the servo model."""
+        self.data.ctrl[self._motors] = self._servo(ctrl, accel)
 
     def step(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.data, nstep=nstep)
@@ -527,10 +552,11 @@ class BatchEngine:
         """Physics steps the batch has run since settling."""
         return self._step
 
-    def set_ctrl(self, ctrl: np.ndarray) -> None:
+    def set_ctrl(self, ctrl: np.ndarray, accel: np.ndarray | None = None) -> None:
         """Command wheel speeds ``ctrl`` (nsim, 2) (rad/s), each through its servo model."""
-        self._ctrl[:, self._motors] = [servo(c) for servo, c in zip(self._servos, ctrl,
-                                                                    strict=True)]  # fmt: skip
+        accels = [None] * self.nsim if accel is None else accel
+        sims = zip(self._servos, ctrl, accels, strict=True)
+        self._ctrl[:, self._motors] = [servo(c, a) for servo, c, a in sims]
 
     def step(self, nstep: int) -> None:
         self._call(self.batch.step, (self._step + nstep) * self._dt, nstep=nstep)
@@ -611,9 +637,9 @@ def run(engine, source: CommandSource, *, record_every: int) -> Recording:
     sensordata = engine.sensordata
     rows = _Rows(sensordata)
     steps = [0]
-    ctrl, segment, left = source.command()
+    ctrl, accel, segment, left = source.command()
     change_steps, change_ctrl, change_segment = [0], [ctrl], [segment]
-    engine.set_ctrl(ctrl)
+    engine.set_ctrl(ctrl, accel)
     block, unchecked, step, done = engine.check_every, 0, 0, source.done
     while not done and engine.active:
         n = record_every - step % record_every
@@ -627,10 +653,10 @@ def run(engine, source: CommandSource, *, record_every: int) -> Recording:
             sample |= source.observe(step, sensordata)
             done = source.done
             if not done:
-                command, segment, left = source.command()
+                command, accel, segment, left = source.command()
                 if command is not ctrl:
                     ctrl = command
-                    engine.set_ctrl(ctrl)
+                    engine.set_ctrl(ctrl, accel)
                 change_steps.append(step)
                 change_ctrl.append(ctrl)
                 change_segment.append(segment)
