@@ -1,0 +1,221 @@
+"""Motion-profile fidelity: ramped and step commands against the paper's closed form.
+
+Run:  python benchmarks/profile_fidelity.py [--repeats 5]
+
+For the no-slip cases of the paper's Figs 2, 4, 6 and 10 (L = 1.8 m; lateral acceleration, at
+P and at the centre of mass, below half the friction limit mu g (1 - f_c), as in
+benchmarks/fidelity.py), one constant-speed segment from rest, each with the ramp profile (the
+default) and the step profile side by side:
+
+- path: P's largest distance over the whole run from the closed-form circle (centre
+  `kinematics.circle_center` of the initial pose, radius |R|), in % of |R|; target 0.5% of
+  |R|, or 1 cm when |R| < 2 m (then shown in mm);
+- final: the final pose against `Trajectory.reference` (the kinematics of the commands sent),
+  measured at the two wheel ground points (P's error plus L times the heading error), in % of
+  the distance travelled ((|V_L| + |V_R|) / 2 times the commanded time); target 0.5%.
+
+Then the paper's paths open loop (ramp with stop and blend transitions, and step): closure in %
+of the path length (target 0.1% for the default, ramp/stop) and the worst segment end against
+its planned waypoint (target 2 cm). Last, the wall time of `simulate` on the stadium with the
+ramp profile over the step profile (interleaved in this process, median of the repeats), beside
+the time spent building the profile and its staircase.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+
+import numpy as np
+
+from twowheel_mj import analysis, kinematics
+from twowheel_mj.programs import bowtie, stadium
+from twowheel_mj.segments import Program, Segment
+from twowheel_mj.sim import SimulationError, plan_run, simulate
+from twowheel_mj.vehicle import Vehicle
+
+FIG2 = [(v_left, 5.0) for v_left in (-2.0, 0.0, 2.0, 4.0, 4.5, 5.5, 6.0, 8.0)]
+FIG4 = [(2.0, v_right) for v_right in (-1.0, 0.0, 1.0, 3.0, 5.0)]
+FIG6 = [(-2.0, v_right) for v_right in (-5.0, -3.0, -1.0, 0.0, 1.0)]
+FIG10 = [(0.0, 5.0), (0.0, -5.0)]
+TURNS = {"Fig 2": FIG2, "Fig 4": FIG4, "Fig 6": FIG6, "Fig 10": FIG10}
+PROFILES = ("ramp", "step")
+PATH_TARGET, SMALL_RADIUS, SMALL_TARGET = 0.005, 2.0, 0.01
+POSE_TARGET, CLOSURE_TARGET, WAYPOINT_TARGET = 0.005, 0.001, 0.02
+
+
+def wheel_point_error(a: np.ndarray, b: np.ndarray, half_width: float) -> float:
+    """Largest distance between the wheel ground points of poses a and b (m)."""
+    left_a, right_a = kinematics.wheel_points(a, half_width)
+    left_b, right_b = kinematics.wheel_points(b, half_width)
+    return float(max(np.linalg.norm(left_a - left_b), np.linalg.norm(right_a - right_b)))
+
+
+def worst_path_distance(xy: np.ndarray, pose0, v_left: float, v_right: float, length: float):
+    """P's largest distance (m) from the closed-form circle (P itself in a spin) or line."""
+    radius = float(kinematics.turning_radius(v_left, v_right, length))
+    if math.isinf(radius):
+        normal = np.array([-math.sin(pose0[2]), math.cos(pose0[2])])
+        return float(np.max(np.abs((xy - np.asarray(pose0[:2])) @ normal)))
+    centre = kinematics.circle_center(pose0, v_left, v_right, length)
+    return float(np.max(np.abs(np.linalg.norm(xy - centre, axis=1) - abs(radius))))
+
+
+def no_slip(vehicle: Vehicle, v_left: float, v_right: float) -> bool:
+    g = vehicle.geometry
+    lateral = abs(kinematics.center_speed(v_left, v_right)
+                  * kinematics.yaw_rate(v_left, v_right, g.half_width))  # fmt: skip
+    com = float(kinematics.com_acceleration(v_left, v_right, g.half_width, g.com_offset))
+    return max(lateral, com) < 0.5 * g.lateral_accel_limit
+
+
+def run_turn(vehicle: Vehicle, v_left: float, v_right: float, heading: float) -> dict:
+    length = vehicle.geometry.half_width
+    rate = float(kinematics.yaw_rate(v_left, v_right, length))
+    one_turn = 2 * math.pi / abs(rate) if rate else math.inf
+    duration = min(40.0, max(12.0, one_turn + 2.0))
+    pose0 = (0.0, 0.0, heading)
+    program = Program((Segment(v_left, v_right, duration),), half_width=length, pose0=pose0)
+    radius = float(kinematics.turning_radius(v_left, v_right, length))
+    distance = 0.5 * (abs(v_left) + abs(v_right)) * duration
+    row = {"radius": radius, "duration": duration}
+    for profile in PROFILES:
+        try:
+            trajectory = simulate(program, vehicle=vehicle, profile=profile)
+        except SimulationError as error:
+            row[profile] = {"error": str(error)}
+            continue
+        path = worst_path_distance(trajectory.pose[:, :2], pose0, v_left, v_right, length)
+        final = wheel_point_error(trajectory.pose[-1], trajectory.reference[-1], length)
+        row[profile] = {"path": path, "final": final / distance}
+    return row
+
+
+def path_cell(path: float, radius: float) -> tuple[str, bool]:
+    """(shown, met) for P's worst distance from the circle."""
+    if abs(radius) < SMALL_RADIUS or math.isinf(radius):
+        return f"{1000 * path:.2f} mm", path <= SMALL_TARGET
+    return f"{100 * path / abs(radius):.3f}%", path <= PATH_TARGET * abs(radius)
+
+
+def turn_table(vehicle: Vehicle) -> None:
+    print("| figure | V_L | V_R | R (m) | run (s) | ramp: path | step: path | ramp: final | "
+          "step: final | ramp meets both |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    skipped, worst = 0, {p: [0.0, 0.0] for p in PROFILES}
+    for figure, cases in TURNS.items():
+        heading = 0.0 if figure == "Fig 2" else math.pi / 2
+        for v_left, v_right in cases:
+            if not no_slip(vehicle, v_left, v_right):
+                skipped += 1
+                continue
+            row = run_turn(vehicle, v_left, v_right, heading)
+            cells, met = [], True
+            for profile in PROFILES:
+                result = row[profile]
+                if "error" in result:
+                    cells.append(f"stopped: {result['error']}")
+                    met &= profile != "ramp"
+                    continue
+                shown, ok = path_cell(result["path"], row["radius"])
+                cells.append(shown)
+                share = result["path"] / (SMALL_TARGET if shown.endswith("mm") else
+                                          PATH_TARGET * abs(row["radius"]))  # fmt: skip
+                worst[profile][0] = max(worst[profile][0], share)
+                worst[profile][1] = max(worst[profile][1], result["final"] / POSE_TARGET)
+                if profile == "ramp":
+                    met &= ok and result["final"] <= POSE_TARGET
+            finals = [f"{100 * row[p]['final']:.3f}%" if "final" in row[p] else "" for p in
+                      PROFILES]  # fmt: skip
+            print(f"| {figure} | {v_left:g} | {v_right:g} | {row['radius']:.3f} | "
+                  f"{row['duration']:.1f} | {cells[0]} | {cells[1]} | {finals[0]} | "
+                  f"{finals[1]} | {'yes' if met else 'NO'} |")  # fmt: skip
+    print()
+    print(
+        f"({skipped} cases of these figures are beyond half the friction limit: left out.) "
+        "Worst share of the target (path; final): "
+        + "; ".join(f"{p} {worst[p][0]:.2f}; {worst[p][1]:.2f}" for p in PROFILES)
+    )
+
+
+def path_table(vehicle: Vehicle) -> None:
+    print("| path | profile | transition | closure % of length | worst segment end (m) | "
+          "final vs reference (m) | meets 0.1% and 2 cm |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|")
+    for make in (stadium, bowtie):
+        program = make()
+        for profile, transition in (("ramp", "stop"), ("ramp", "blend"), ("step", "stop")):
+            trajectory = simulate(program, vehicle=vehicle, profile=profile,
+                                  transition=transition)  # fmt: skip
+            closure = analysis.closure_error(trajectory, program) / program.path_length
+            planned, measured = analysis.segment_ends(trajectory, program)
+            worst = float(np.max(np.linalg.norm(measured[:, :2] - planned[:, :2], axis=1)))
+            final = float(np.linalg.norm(trajectory.pose[-1, :2] - trajectory.reference[-1, :2]))
+            met = closure <= CLOSURE_TARGET and worst <= WAYPOINT_TARGET
+            shown_transition = transition if profile == "ramp" else "(none)"
+            print(f"| {program.name} | {profile} | {shown_transition} | {100 * closure:.4f} | "
+                  f"{worst:.4f} | {final:.4f} | {'yes' if met else 'no'} |")  # fmt: skip
+    print()
+    print("The targets are for the default (ramp, stop); blend cuts corners by design, so its "
+          "segment ends are off their waypoints, and step is the paper's jumps.")  # fmt: skip
+
+
+def timing(vehicle: Vehicle, repeats: int) -> None:
+    program = stadium()
+    runs = {
+        "simulate, ramp": lambda: simulate(program, vehicle=vehicle),
+        "simulate, step": lambda: simulate(program, vehicle=vehicle, profile="step"),
+        "plan_run, ramp (profile + staircase)": lambda: plan_run(program, vehicle),
+        "plan_run, step": lambda: plan_run(program, vehicle, profile="step"),
+    }
+    times = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, run in runs.items():
+            start = time.perf_counter()
+            run()
+            times[name].append(time.perf_counter() - start)
+    median = {name: statistics.median(values) for name, values in times.items()}
+    timestep = float(vehicle.model.opt.timestep)
+    steps = {p: plan_run(program, vehicle, profile=p).total_steps for p in PROFILES}
+    pieces = {p: len(plan_run(program, vehicle, profile=p).commands) for p in PROFILES}
+    print("| run | median wall (s) | simulated (s) | command pieces |")
+    print("|---|---|---|---|")
+    for name, wall in median.items():
+        profile = "step" if "step" in name else "ramp"
+        simulated = f"{steps[profile] * timestep:.1f}" if name.startswith("simulate") else ""
+        print(f"| {name} | {wall:.4f} | {simulated} | {pieces[profile]} |")
+    ramp, step = median["simulate, ramp"], median["simulate, step"]
+    per_step = (ramp / steps["ramp"]) / (step / steps["step"])
+    build = median["plan_run, ramp (profile + staircase)"]
+    print()
+    print(f"ramp / step wall time: {ramp / step:.3f} ({100 * (ramp / step - 1):+.1f}%), of which "
+          f"the stop ramps add {steps['ramp'] / steps['step'] - 1:+.1%} simulated time; per "
+          f"physics step {per_step:.3f} ({100 * (per_step - 1):+.1f}%); building the ramp "
+          f"profile and its staircase: {100 * build / ramp:.2f}% of simulate (target <= 5%). "
+          f"Median of {repeats}, interleaved.")  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="timing repeats (median)")
+    args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be >= 1, got {args.repeats}")
+    vehicle = Vehicle.build()
+    g = vehicle.geometry
+    print(f"paper vehicle: L = {g.half_width} m, r = {g.wheel_radius} m, accel_limit = "
+          f"{vehicle.params.accel_limit:.4g} m/s^2, servo kv = {vehicle.params.servo_gain:.5g} "
+          f"N m s/rad, torque limit {vehicle.params.servo_torque_limit:.4g} N m, friction "
+          f"limit {g.lateral_accel_limit:.2f} m/s^2")  # fmt: skip
+    print()
+    turn_table(vehicle)
+    print()
+    path_table(vehicle)
+    print()
+    timing(vehicle, args.repeats)
+
+
+if __name__ == "__main__":
+    main()
