@@ -40,6 +40,9 @@ SMALL_RADIUS, SMALL_RADIUS_TARGET = 2.0, 0.01
 """... or 1 cm when |R| < 2 m (a pivot, a spin, a tight turn) and for a straight line."""
 POSE_TARGET = 0.005
 """Final pose error: 0.5% of the distance travelled."""
+DERIVED_ACCEL = VehicleParams().accel_limit
+"""The paper vehicle's derived wheel acceleration limit (1.777 m/s^2): its ramps end off the
+2 ms step grid."""
 
 
 @pytest.fixture(scope="module")
@@ -150,7 +153,7 @@ def test_ramp_kinematics_are_the_paper_closed_form_in_command_time():
 @pytest.mark.parametrize("make", [stadium, bowtie])
 def test_blend_kinematics_match_an_integration_of_eqs_5_to_7(make):
     program = make()
-    profile = profile_program(program, transition="blend", max_accel=1.7771739130434783)
+    profile = profile_program(program, transition="blend", max_accel=DERIVED_ACCEL)
     t, integrated = rk4_poses(program.pose0, profile.times, profile.speeds, PAPER_L, step=5e-3)
     every = slice(None, None, max(1, len(t) // 200))
     # 1e-9: RK4 at 5 ms is converged to 9.7e-13 (stadium) and 9.4e-13 (bow-tie) against the
@@ -193,7 +196,7 @@ def test_staircase_agrees_with_the_continuous_command_to_second_order(make, tran
     # kinked command, and a blend's ratio changes within each step, so the staircase is only
     # O(dt^2) close to the continuous form.
     program = make()
-    accel = 1.7771739130434783
+    accel = DERIVED_ACCEL
     profile = profile_program(program, transition=transition, max_accel=accel)
     errors = {}
     for timestep in (0.004, 0.0005):
@@ -218,7 +221,7 @@ def test_staircase_agrees_with_the_continuous_command_to_second_order(make, tran
 @pytest.mark.parametrize("make", [stadium, bowtie])
 def test_stop_transition_ends_every_segment_on_its_waypoint(make):
     program = make()
-    accel = 1.7771739130434783
+    accel = DERIVED_ACCEL
     profile = profile_program(program, max_accel=accel)
     # 1e-12: closed form in tau on both sides (round-off); measured 5e-15.
     np.testing.assert_allclose(profile.pose(profile.segment_ends), program.waypoints()[1:],
