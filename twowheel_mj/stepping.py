@@ -360,25 +360,28 @@ class ServoFeedforward:
         changing at ``accel`` (rad/s^2, same shape, or None)."""
         if not self.enabled:
             return ctrl
+        if np.ndim(ctrl) == 1:  # one vehicle: plain floats, as this runs at every command
+            return np.array(self._one(float(ctrl[0]), float(ctrl[1]), accel))
         ctrl = np.asarray(ctrl, dtype=float)
-        v_left, v_right = ctrl[..., 0] * self._r, ctrl[..., 1] * self._r
-        speed = 0.5 * (v_left + v_right)
-        rate = (v_right - v_left) / (2.0 * self._length)
-        half = 0.5 * self._md * self._gain
-        common, differential = half * rate * rate, half * speed * rate / self._length
+        rows = [self._one(float(c[0]), float(c[1]), None if accel is None else accel[i])
+                for i, c in enumerate(ctrl.reshape(-1, 2))]  # fmt: skip
+        return np.array(rows).reshape(ctrl.shape)
+
+    def _one(self, left: float, right: float, accel) -> tuple[float, float]:
+        r, length, gain = self._r, self._length, self._gain
+        speed = 0.5 * r * (left + right)
+        rate = r * (right - left) / (2.0 * length)
+        half = 0.5 * self._md * gain
+        common, differential = half * rate * rate, half * speed * rate / length
+        spin_left = spin_right = 0.0
         if accel is not None:
-            accel = np.asarray(accel, dtype=float)
-            a_left, a_right = accel[..., 0] * self._r, accel[..., 1] * self._r
-            alpha = (a_right - a_left) / (2.0 * self._length)
-            common = common + 0.25 * self._mass * (a_left + a_right) * self._gain
-            differential = (
-                differential - self._yaw_inertia * alpha / (2 * self._length) * self._gain
-            )
-            spin = self._spin * accel
-        else:
-            spin = 0.0
-        return np.stack([ctrl[..., 0] + common + differential,
-                         ctrl[..., 1] + common - differential], axis=-1) + spin  # fmt: skip
+            a_left, a_right = float(accel[0]), float(accel[1])
+            alpha = r * (a_right - a_left) / (2.0 * length)
+            common += 0.25 * self._mass * r * (a_left + a_right) * gain
+            differential -= self._yaw_inertia * alpha / (2.0 * length) * gain
+            spin_left, spin_right = self._spin * a_left, self._spin * a_right
+        return (left + common + differential + spin_left,
+                right + common - differential + spin_right)  # fmt: skip
 
 
 class SingleEngine:
