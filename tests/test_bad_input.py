@@ -358,7 +358,7 @@ CLI_CASES = [
     _cli("unstable", "timestep", *_DRIVE, "--timestep", "0.5"),
     _cli("unstable", "timestep", *_DRIVE, "--timestep", "1e-300"),
     _cli("huge", r"friction must be a finite number in \(0, 10\]", *_DRIVE, "--friction", "1e308"),
-    _cli("name", "invalid choice", *_DRIVE, "--vehicle", "truck"),
+    _cli("name", "--vehicle must be one of .* or a .json file", *_DRIVE, "--vehicle", "truck"),
     _cli("type", "invalid float value", "drive", "--vl", "one", "--vr", "1", "--duration", "1"),
     _cli("missing", "required: --duration", "drive", "--vl", "1", "--vr", "1"),
     _cli("output", "output folder 'file.txt'", *_DRIVE, "--csv", "file.txt/out.csv"),
@@ -488,7 +488,7 @@ CLI_CASES = [
     _cli("huge", "left_wheel_radius_scale", "calibrate", "--left-scale", "3"),
     _cli("huge", "side", "calibrate", "--side", "1e308"),
     _cli("unstable", "timestep 0.01.*too coarse", "calibrate", "--timestep", "0.01"),
-    _cli("name", "invalid choice", "calibrate", "--vehicle", "bus"),
+    _cli("name", "--vehicle must be one of .* or a .json file", "calibrate", "--vehicle", "bus"),
     _cli("type", "invalid float value", "calibrate", "--side", "four"),
     # input files: regular files only, bounded in size, depth, digits, segments and duration
     _cli("special", "program file 'fifo.json' cannot be read: it is a FIFO", "program", FIFO),

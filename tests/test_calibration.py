@@ -71,21 +71,21 @@ def test_umbmark_recovers_planted_errors(planted) -> None:
     )
     planted_e_d = g.right_wheel_radius / g.left_wheel_radius  # 1.01005
     planted_e_b = L / believed.half_width  # 1.03093
-    # Measured: E_d - 1 = 0.00972 (3% short of 0.01005), E_b - 1 = 0.0292 (6% short of 0.0309).
-    # E_d's shortfall is the believed wheelbase: B&F's E_d = (R + b/2)/(R - b/2) takes the
-    # nominal b, 3% short here, and E_d - 1 ~ b/R scales with it (checked below). E_b's is the
-    # slip in the torque-limited switches, which leaves 3.0 cm of UMBmark error on a perfect
-    # robot (measured) and which UMBmark folds into alpha. Tolerance 10% of the planted error.
-    assert correction.e_d - 1 == pytest.approx(planted_e_d - 1, rel=0.10)
+    # Measured: E_d - 1 = 0.01000 (0.5% short of 0.01005), E_b - 1 = 0.0317 (2.3% over 0.0309):
+    # the squares are driven with ramps that stop on each odometry target, so the switches
+    # leave little slip for UMBmark to fold into alpha and beta. E_d within 1% (2x measured),
+    # E_b within 10% (4x).
+    assert correction.e_d - 1 == pytest.approx(planted_e_d - 1, rel=0.01)
     assert correction.e_b - 1 == pytest.approx(planted_e_b - 1, rel=0.10)
     refined = calibration.umbmark_correction(
         before.centroid_cw, before.centroid_ccw, side=before.side,
         half_width=believed.half_width * correction.e_b,
     )  # fmt: skip
-    # With the corrected wheelbase E_b b, E_d - 1 lands within 1% (measured 0.4%) of planted.
-    assert refined.e_d - 1 == pytest.approx(planted_e_d - 1, rel=0.01)
+    # B&F's E_d = (R + b/2)/(R - b/2) takes the wheelbase b it is given, and E_d - 1 ~ b/R
+    # scales with it: with the corrected E_b b it grows by E_b (measured 1.032 vs 1.0317).
+    assert (refined.e_d - 1) / (correction.e_d - 1) == pytest.approx(correction.e_b, rel=0.01)
     after = calibration.run_umbmark(vehicle, calibration.apply_correction(believed, correction))
-    # E_max measured 0.632 m before, 0.005 m after: demand at least a 20x shrink.
+    # E_max measured 0.677 m before, 0.013 m after: demand at least a 20x shrink.
     assert after.e_max < before.e_max / 20
 
 

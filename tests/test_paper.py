@@ -134,9 +134,11 @@ def test_fig2_draws_each_physics_run_beside_its_closed_form(paper):
         assert draws(ax, run.plan.x, run.plan.y), run.title
         if run.v_left in (0.0, run.v_right):
             # The pivot (its centre, the stopped wheel, cannot move) and the straight run lie on
-            # their closed-form curve: measured 0.9 mm, 0. The final sample is left out: it may
-            # lead the reference's last point (15 mm at 5 m/s, contact creep), off the drawn end.
-            distance = distance_to_curve(run.physics.pose[:-1:5, :2], run.plan.pose[:, :2])
+            # their closed-form curve: measured 0.9 mm, 0. The last 0.05 s are left out: there
+            # P may lead the reference's last point (15 mm at 5 m/s: contact creep), past the
+            # end of the drawn curve.
+            early = run.physics.t <= run.physics.t[-1] - 0.05
+            distance = distance_to_curve(run.physics.pose[early][::5, :2], run.plan.pose[:, :2])
             assert distance.max() < 0.01, run.title
 
 

@@ -417,11 +417,11 @@ def test_vehicle_from_dict_errors_name_the_input(data, message):
 def test_vehicle_file_errors_name_the_file(tmp_path):
     broken = tmp_path / "broken.json"
     broken.write_text("{half_width: 0.25", encoding="utf-8")
-    with pytest.raises(ValueError, match=r"cannot read vehicle file .*broken\.json"):
+    with pytest.raises(ValueError, match=r"vehicle file .*broken\.json.* not (valid )?JSON"):
         VehicleParams.from_json(str(broken))
     typo = tmp_path / "typo.json"
     typo.write_text('{"com_hieght": 0.1}', encoding="utf-8")
-    with pytest.raises(ValueError, match=r"typo\.json: unknown vehicle field 'com_hieght'"):
+    with pytest.raises(ValueError, match=r"typo\.json': unknown vehicle field 'com_hieght'"):
         VehicleParams.from_json(str(typo))
-    with pytest.raises(ValueError, match=r"cannot read vehicle file"):
+    with pytest.raises(ValueError, match=r"vehicle file .*missing\.json' does not exist"):
         VehicleParams.from_json(str(tmp_path / "missing.json"))

@@ -148,16 +148,18 @@ def run_umbmark(
     runs: int = 1,
     speed: float = 1.0,
     wheel_speed: float = 1.0,
-    stop_lead: float = 0.2,
+    stop_lead: float = 0.0,
     heading_gain: float | None = 2.0,
+    profile: str = "ramp",
     seed: int = 0,
 ) -> UMBmarkResult:
     """Drive the square both ways by odometry (as a real robot would) and record eps.
 
     Each leg ends on its odometry distance and each spin on its odometry heading, measured
     against the plan (`twowheel_mj.closed_loop`); the straights hold their heading by
-    odometry (``heading_gain``) and the segments anticipate the stopping coast (``stop_lead``),
-    so that the driven path is the square the robot believes in. Runs differ only in the
+    odometry (``heading_gain``) and each segment ramps down into its target (``profile``
+    "ramp"; with "step" commands, ``stop_lead`` anticipates the coast instead), so that the
+    driven path is the square the robot believes in. Runs differ only in the
     encoder-noise seed (the physics is deterministic), so ``runs`` > 1 matters with noise.
 
     Args:
@@ -166,7 +168,7 @@ def run_umbmark(
       side: square side (m).
       runs: runs per direction (the paper uses 5).
       speed, wheel_speed: leg speed and spin wheel speed (m/s).
-      stop_lead, heading_gain: as `twowheel_mj.closed_loop.simulate_closed_loop`.
+      stop_lead, heading_gain, profile: as `twowheel_mj.closed_loop.simulate_closed_loop`.
       seed: first encoder-noise seed; run i uses seed + i.
     """
     side = _side(side)
@@ -189,6 +191,7 @@ def run_umbmark(
                 odometry=odometry,
                 heading_gain=heading_gain,
                 stop_lead=stop_lead,
+                profile=profile,
                 seed=seed + i,
             )
             trajectory = run.trajectory

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import json
 import math
 from typing import Literal
 
@@ -23,7 +22,14 @@ import mujoco
 import numpy as np
 
 from twowheel_mj._resources import models_dir
-from twowheel_mj.inputs import choice, finite_number, is_number, positive, require
+from twowheel_mj.inputs import (
+    choice,
+    finite_number,
+    is_number,
+    positive,
+    read_json_file,
+    require,
+)
 
 __all__ = [
     "AXLE_SITE",
@@ -462,17 +468,14 @@ class VehicleParams:
         """`from_dict` of a JSON file (an object of `VehicleParams` fields).
 
         Raises:
-            ValueError: the file cannot be read or parsed, or `from_dict` refuses it.
+            ValueError: the file cannot be read or parsed (`inputs.read_json_file`), or
+                `from_dict` refuses it (the message names the file).
         """
-        try:
-            with open(path, encoding="utf-8") as file:
-                data = json.load(file)
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-            raise ValueError(f"cannot read vehicle file {path}: {error}") from None
+        data = read_json_file(path, what="vehicle file")
         try:
             return cls.from_dict(data)
         except (TypeError, ValueError) as error:
-            raise ValueError(f"vehicle file {path}: {error}") from None
+            raise ValueError(f"vehicle file {str(path)!r}: {error}") from None
 
     @property
     def caster_weight_share(self) -> float:

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-PRESETS = ("paper", "indoor")
+PRESETS = ("paper", "indoor", "plain_servo")
 
 _NOTES: list[str] = []
 
@@ -31,16 +31,60 @@ def take_notes() -> list[str]:
 
 
 def add_vehicle_options(parser: argparse.ArgumentParser) -> None:
-    """--vehicle PRESET and the few overrides a user reaches for first."""
+    """--vehicle PRESET|FILE.json and the few overrides a user reaches for first."""
     group = parser.add_argument_group("vehicle")
     group.add_argument(
         "--vehicle",
-        choices=PRESETS,
         default="paper",
-        help="parameter preset (default: paper, L = 1.8 m)",
+        metavar="PRESET|FILE.json",
+        help="parameter preset (paper: L = 1.8 m, the default; indoor; plain_servo) or a JSON "
+        "file of VehicleParams fields (the rest default, servo gain, torque and acceleration "
+        "limits derived)",
     )
     group.add_argument("--friction", type=float, default=None, help="wheel-floor mu")
     group.add_argument("--timestep", type=float, default=None, help="physics timestep (s)")
+
+
+def add_motion_options(parser: argparse.ArgumentParser, *, transitions: bool) -> None:
+    """--profile, --start, --max-accel (and --transition for programs of several segments)."""
+    group = parser.add_argument_group("motion profile (twowheel_mj.profiles)")
+    group.add_argument(
+        "--profile",
+        choices=("ramp", "step"),
+        default="ramp",
+        help="ramp: acceleration-limited, ratio-preserving ramps (default); step: the speeds "
+        "from the first physics step, the servos' torque limit setting the start",
+    )
+    group.add_argument(
+        "--start",
+        choices=("rest", "at-speed"),
+        default="rest",
+        help="start at rest (default) or in the first segment's steady motion",
+    )
+    group.add_argument(
+        "--max-accel",
+        type=float,
+        default=None,
+        metavar="A",
+        help="wheel contact acceleration limit (m/s^2; default the vehicle's accel_limit)",
+    )
+    if transitions:
+        group.add_argument(
+            "--transition",
+            choices=("stop", "blend"),
+            default="stop",
+            help="between segments: stop (ramp to rest and up again; default) or blend",
+        )
+
+
+def motion_options(args: argparse.Namespace, vehicle) -> dict[str, Any]:
+    """The profile keywords of `twowheel_mj.sim.simulate` the options describe, with the
+    acceleration limit resolved (for the JSON output too)."""
+    accel = vehicle.params.accel_limit if args.max_accel is None else args.max_accel
+    options = {"profile": args.profile, "start": args.start, "max_accel": accel}
+    if hasattr(args, "transition"):
+        options["transition"] = args.transition
+    return options
 
 
 def quiet_mujoco_warnings() -> None:
@@ -61,7 +105,14 @@ def vehicle_params(args: argparse.Namespace):
     from twowheel_mj.vehicle import VehicleParams
 
     quiet_mujoco_warnings()
-    params = getattr(VehicleParams, args.vehicle)()
+    if args.vehicle in PRESETS:
+        params = getattr(VehicleParams, args.vehicle)()
+    elif args.vehicle.endswith(".json"):
+        params = VehicleParams.from_json(args.vehicle)
+    else:
+        raise ValueError(
+            f"--vehicle must be one of {', '.join(PRESETS)} or a .json file, got {args.vehicle!r}"
+        )
     overrides = {name: getattr(args, name) for name in ("friction", "timestep")}
     overrides = {k: v for k, v in overrides.items() if v is not None}
     step = overrides.get("timestep")

@@ -5,9 +5,11 @@ from __future__ import annotations
 import argparse
 
 from twowheel_mj.commands._common import (
+    add_motion_options,
     add_vehicle_options,
     check_outputs,
     dumps,
+    motion_options,
     vehicle_params,
 )
 from twowheel_mj.commands._video import add_video_options, video_from_args
@@ -24,6 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", metavar="FILE", help="write the trajectory as CSV")
     add_vehicle_options(parser)
+    add_motion_options(parser, transitions=False)
     add_video_options(parser)
     parser.set_defaults(handler=run)
 
@@ -35,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj.sim import simulate
     from twowheel_mj.vehicle import Vehicle
 
-    motion = classify(args.vl, args.vr)
+    kind = classify(args.vl, args.vr)
     vehicle = Vehicle.build(vehicle_params(args))
     check_outputs(args, vehicle)
     segment = Segment(args.vl, args.vr, args.duration)
@@ -44,15 +47,19 @@ def run(args: argparse.Namespace) -> int:
     program = Program(
         (segment,), half_width=vehicle.geometry.half_width, pose0=(0.0, 0.0, args.heading)
     )
-    trajectory = simulate(program, vehicle=vehicle, end="at-speed")
+    motion = motion_options(args, vehicle)
+    # A drive ends while it still holds its speeds (as the paper's runs): nothing brakes.
+    trajectory = simulate(program, vehicle=vehicle, end="at-speed", **motion)
     steady = analysis.steady_state(trajectory, args.vl, args.vr)
-    planned_end = program.waypoints()[-1]
+    # The kinematics of the commands sent: with the ramp's command time tau equal to the
+    # duration, this is the paper's closed form at t = duration.
+    planned_end = trajectory.reference[-1]
     measured_end = trajectory.pose[-1]
     if args.csv is not None:
         trajectory.to_csv(args.csv)
     video_from_args(args, trajectory, vehicle=vehicle, program=program)
     result = {
-        "motion_type": motion.roman,
+        "motion_type": kind.roman,
         "radius_analytic": steady.radius_analytic,
         "radius_measured": steady.radius_measured,
         "yaw_rate_analytic": steady.yaw_rate_analytic,
@@ -63,12 +70,15 @@ def run(args: argparse.Namespace) -> int:
         "final_pose_measured": measured_end,
         "steady_window": steady.window,
         "steady": steady.wheels_settled,
+        "final_pose_paper": program.waypoints()[-1],
+        "duration_run": float(trajectory.t[-1]),
+        **motion,
     }
     if args.json:
         print(dumps(result))
         return 0
     print(
-        f"Type {motion.roman}: {motion.description}  (L = {vehicle.geometry.half_width:g} m, "
+        f"Type {kind.roman}: {kind.description}  (L = {vehicle.geometry.half_width:g} m, "
         f"steady window {steady.window[0]:.2f}-{steady.window[1]:.2f} s)"
     )
     rows = [

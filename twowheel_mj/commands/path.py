@@ -8,9 +8,11 @@ import math
 import numpy as np
 
 from twowheel_mj.commands._common import (
+    add_motion_options,
     add_vehicle_options,
     check_outputs,
     dumps,
+    motion_options,
     note,
     vehicle_params,
 )
@@ -32,12 +34,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "truth, instead of its duration (default: open loop, as the paper)",
     )
     parser.add_argument(
-        "--stop-lead", type=float, default=0.0, help="closed loop: end segments this early (s)"
+        "--stop-lead",
+        type=float,
+        default=0.0,
+        help="closed loop with --profile step: end segments this early (s)",
     )
     parser.add_argument(
         "--heading-gain", type=float, default=None, help="closed loop: heading hold k (1/s)"
     )
     add_vehicle_options(parser)
+    add_motion_options(parser, transitions=True)
     add_video_options(parser)
     parser.set_defaults(handler=run)
 
@@ -60,17 +66,22 @@ def run(args: argparse.Namespace) -> int:
             "speeds, so their path changes)"
         )
     timed_out: tuple[bool, ...] = (False,) * len(program.segments)
+    motion = motion_options(args, vehicle)
     if args.closed_loop is None:
-        trajectory = simulate(program, vehicle=vehicle)
+        trajectory = simulate(program, vehicle=vehicle, **motion)
     else:
         from twowheel_mj.closed_loop import simulate_closed_loop
 
+        if args.start != "rest" or args.transition != "stop":
+            raise ValueError("--closed-loop runs start at rest and stop between segments")
         run = simulate_closed_loop(
             program,
             vehicle=vehicle,
             judge=args.closed_loop,
             stop_lead=args.stop_lead,
             heading_gain=args.heading_gain,
+            profile=args.profile,
+            max_accel=motion["max_accel"],
         )
         trajectory, timed_out = run.trajectory, run.timed_out
     planned, measured = analysis.segment_ends(trajectory, program)
@@ -91,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
                     "closure_error": closure,
                     "path_length": program.path_length,
                     "timed_out_segments": [i for i, late in enumerate(timed_out) if late],
+                    "closed_loop": args.closed_loop,
+                    **motion,
                 }
             )
         )
