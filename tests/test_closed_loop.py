@@ -155,7 +155,16 @@ def test_path_cli_closed_loop(capsys) -> None:
     # Ramps that decelerate into each target: 3.3 mm measured (benchmarks/closed_loop_table.py);
     # the bound for odometry at mu = 1 is 1 cm.
     assert closure < 0.01
-    argv = ["path", "bowtie", "--closed-loop", "odometry", "--profile", "step", "--stop-lead", "0.2"]
+    argv = [
+        "path",
+        "bowtie",
+        "--closed-loop",
+        "odometry",
+        "--profile",
+        "step",
+        "--stop-lead",
+        "0.2",
+    ]
     assert main(argv) == 0
     closure = float(capsys.readouterr().out.split("closure error ")[1].split(" m")[0])
     assert closure < 0.1  # step commands with a 0.2 s lead: 0.059 m measured

@@ -218,9 +218,9 @@ def test_tipping_vehicle_is_reported():
     # chassis h = 3 m the caster holds the ramped run at a 2.0 cm lean. The report names the
     # measured acceleration beside both limits.
     program = Program((Segment(0.0, 7.0, 6.0),), half_width=1.8)
-    with pytest.raises(SimulationError, match=r"left wheel left the ground .* at lateral "
-                       r"acceleration 3\.\d+ m/s\^2 \(tips at 3.65, slides at 7.43\): the "
-                       r"vehicle is tipping"):  # fmt: skip
+    with pytest.raises(SimulationError, match=r"left wheel left the ground .* the command "
+                       r"asking \d\.\d+ m/s\^2 of the centre of mass \(tips at 3.65, slides "
+                       r"at 7.43\): the vehicle is tipping"):  # fmt: skip
         simulate(program, vehicle=vehicle)
 
 
@@ -273,3 +273,19 @@ def test_cli_physics_errors_are_one_line_exit_2(argv, match, capsys, tmp_path):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert match in err and err.count("\n") == 1
+
+
+def test_a_servo_bounce_is_not_blamed_on_the_turn():
+    # A 20 kg robot given the paper car's stiff servo (kv = 2e4 N m s/rad, 150 N m) hops while
+    # it spins in place: the spin asks 0.075 m/s^2 of its centre of mass, far below its tip
+    # and slide limits, so the report names the servo, not the turn (the measured |v| |omega|
+    # at the hop, 5.5 m/s^2, is the bounce's own).
+    small = VehicleParams(
+        half_width=0.25, wheel_radius=0.05, chassis_mass=18.0, wheel_mass=1.0, com_offset=-0.1,
+        com_height=0.1, caster_offset=-0.3, caster_radius=0.03, wheel_width=0.04,
+        actuator_kv=20000.0, torque_limit=150.0,
+    )  # fmt: skip
+    program = Program((Segment(-0.5, 0.5, 5.0),), half_width=0.25)
+    with pytest.raises(SimulationError, match=r"far below both limits, so not the turn: the "
+                       r"wheels bounce .* lower actuator_kv"):  # fmt: skip
+        simulate(program, small)

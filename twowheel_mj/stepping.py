@@ -275,12 +275,18 @@ class _LiftCheck:
         self.max_wheel_lift = max_wheel_lift
         self.rest_height: np.ndarray | None = None
         g = vehicle.geometry
+        self.wheel_radius, self.half_width, self.com_offset = (
+            g.wheel_radius,
+            g.half_width,
+            g.com_offset,
+        )
         self.slide_limit = g.lateral_accel_limit
         # Static roll over the outer wheel: the inner wheel unloads at a = g (1 - f_c) L / h.
         self.tip_limit = g.gravity * (1.0 - g.caster_share) * g.half_width / g.com_height
 
-    def first_fault(self, rows: np.ndarray) -> tuple[int, str] | None:
-        """(row index, message) of the first flipped or lifted row among ``rows`` (k, nsd)."""
+    def first_fault(self, rows: np.ndarray, ctrl: np.ndarray) -> tuple[int, str] | None:
+        """(row index, message) of the first flipped or lifted row among ``rows`` (k, nsd),
+        ``ctrl`` the wheel-speed commands in effect (k, 2) (rad/s)."""
         flipped = upright_of(rows[:, self.quat]) < MIN_UPRIGHT
         lifted = np.zeros(len(rows), dtype=bool)
         if self.max_wheel_lift is not None:
@@ -298,9 +304,12 @@ class _LiftCheck:
         high, low = (0, 1) if lift[i, 0] > lift[i, 1] else (1, 0)
         side, other = ("left", "right") if high == 0 else ("right", "left")
         # A lifted wheel is a roll (tipping), the hop of wheels sliding sideways (measured up
-        # to 1.8 cm, docs/slip_study.md), or an over-stiff servo bouncing a light vehicle; the
-        # measured lateral acceleration beside both limits says which.
-        accel = float(np.linalg.norm(rows[i, self.linvel][:2]) * abs(rows[i, self.yaw_rate]))
+        # to 1.8 cm, docs/slip_study.md), or an over-stiff servo bouncing a light vehicle. The
+        # CoM acceleration the command asks for, beside both limits, says which: the measured
+        # one is inflated by the bounce itself.
+        v_left, v_right = ctrl[i] * self.wheel_radius
+        accel = float(kinematics.com_acceleration(v_left, v_right, self.half_width,
+                                                  self.com_offset))  # fmt: skip
         # The static limits ignore roll inertia and the caster (a ramped turn lifted a wheel at
         # 0.91 of the tip limit); only far below both is the turn ruled out.
         if accel >= TURN_FAULT_SHARE * min(self.tip_limit, self.slide_limit):
@@ -316,8 +325,8 @@ class _LiftCheck:
         return i, (
             f"the {side} wheel left the ground ({lift[i, high] * 1000:.1f} mm above rest, the "
             f"{other} {lift[i, low] * 1000:.1f} mm; limit {self.max_wheel_lift * 1000:g} mm) "
-            f"at lateral acceleration {accel:.3g} m/s^2 (tips at {self.tip_limit:.3g}, slides "
-            f"at {self.slide_limit:.3g}): {cause}"
+            f"with the command asking {accel:.3g} m/s^2 of the centre of mass (tips at "
+            f"{self.tip_limit:.3g}, slides at {self.slide_limit:.3g}): {cause}"
         )
 
 
@@ -448,7 +457,9 @@ class SingleEngine:
     def step(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.data, nstep=nstep)
 
-    def check(self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray) -> None:
+    def check(
+        self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray, ctrl: np.ndarray
+    ) -> None:
         """Warnings counted so far, then flips/lifts among ``rows``; raises on the first."""
         if self.data.warning.number.any():
             # MuJoCo resets the state (time included) when it diverges: name the window.
@@ -456,7 +467,7 @@ class SingleEngine:
                 self.data, time=float(times[0]), segment=int(segments[0]),
                 until=float(times[-1]),
             )  # fmt: skip
-        fault = self._faults.first_fault(rows)
+        fault = self._faults.first_fault(rows, ctrl)
         if fault is not None:
             i, message = fault
             raise SimulationError(message, time=float(times[i]), segment=int(segments[i]))
@@ -567,7 +578,9 @@ class BatchEngine:
         if self._progress is not None:
             self._progress(nstep * self.nsim)
 
-    def check(self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray) -> None:
+    def check(
+        self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray, ctrl: np.ndarray
+    ) -> None:
         """Stop the simulations that faulted at the latest sample (one sample at a time)."""
         self._samples += len(rows)
         self._check_state(float(times[-1]))
@@ -671,10 +684,12 @@ def run(engine, source: CommandSource, *, record_every: int) -> Recording:
             steps.append(step)
             unchecked += 1
             if unchecked >= block or done:
-                _check(engine, rows, steps, change_steps, change_segment, unchecked, dt)
+                _check(
+                    engine, rows, steps, change_steps, change_segment, change_ctrl, unchecked, dt
+                )
                 unchecked = 0
     if unchecked:
-        _check(engine, rows, steps, change_steps, change_segment, unchecked, dt)
+        _check(engine, rows, steps, change_steps, change_segment, change_ctrl, unchecked, dt)
     sample_steps = np.array(steps, dtype=np.int64)
     # The command (and segment) in effect up to a sample is the last one set before its step.
     piece = _piece_of(change_steps, sample_steps)
@@ -696,13 +711,14 @@ def _piece_of(change_steps: list[int], sample_steps: np.ndarray) -> np.ndarray:
     return np.searchsorted(np.array(change_steps), before, side="right") - 1
 
 
-def _check(engine, rows: _Rows, steps: list[int], change_steps, change_segment, count: int,
-           dt: float) -> None:  # fmt: skip
+def _check(engine, rows: _Rows, steps: list[int], change_steps, change_segment, change_ctrl,
+           count: int, dt: float) -> None:  # fmt: skip
     """Check the last ``count`` samples."""
     sample_steps = np.array(steps[-count:], dtype=np.int64)
-    segments = np.array(change_segment)[_piece_of(change_steps, sample_steps)]
+    piece = _piece_of(change_steps, sample_steps)
     times = np.maximum(sample_steps - 1, 0) * dt
-    engine.check(rows.since(rows.n - count), times, segments)
+    ctrl = np.array([change_ctrl[k] for k in piece], dtype=float)
+    engine.check(rows.since(rows.n - count), times, np.array(change_segment)[piece], ctrl)
 
 
 def build_trajectory(
