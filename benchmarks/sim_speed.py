@@ -30,12 +30,18 @@ def main() -> None:
     args = parser.parse_args()
     vehicle = Vehicle.build()
     program = stadium()
-    plan = plan_run(program, vehicle)
+    # The core's overhead is measured on the step profile (one command per segment, as the bare
+    # loops); the ramp profile's extra cost per physics step is its own row.
+    plan = plan_run(program, vehicle, profile="step")
     steps = int(plan.starts[-1])
+    ramp_steps = plan_run(program, vehicle).total_steps
     model = vehicle.model
     command = plan.commands[1]  # a turn: contacts and servos all busy
 
     def run_simulate() -> None:
+        simulate(program, vehicle=vehicle, profile="step")
+
+    def run_simulate_ramp() -> None:
         simulate(program, vehicle=vehicle)
 
     def run_python_loop() -> None:
@@ -50,7 +56,8 @@ def main() -> None:
         mujoco.mj_step(model, data, nstep=steps)
 
     runs = {"simulate": run_simulate, "bare Python loop": run_python_loop,
-            "bare mj_step nstep": run_c_loop}  # fmt: skip
+            "bare mj_step nstep": run_c_loop,
+            "simulate, ramp profile": run_simulate_ramp}  # fmt: skip
     times = {name: [] for name in runs}
     for _ in range(args.repeats):
         for name, run in runs.items():
@@ -68,10 +75,19 @@ def main() -> None:
     print()
     print("| loop | wall (s) | steps/s | real-time factor | simulate cost vs this loop |")
     print("|---|---|---|---|---|")
+    ramp = median.pop("simulate, ramp profile")
     for name, wall in median.items():
         ratio = median["simulate"] / wall
         print(f"| {name} | {wall:.4f} | {steps / wall:,.0f} | {simulated / wall:.0f}x | "
               f"{ratio:.3f} ({100 * (ratio - 1):+.1f}%) |")  # fmt: skip
+    print()
+    per_step = (ramp / ramp_steps) / (median["simulate"] / steps)
+    ramp_time = ramp_steps * float(model.opt.timestep)
+    print(
+        f"ramp profile: {ramp:.4f} s for {ramp_steps} steps ({ramp_time:.1f} s simulated, "
+        f"{ramp_time / ramp:.0f}x real time); "
+        f"wall / step profile {ramp / median['simulate']:.3f}, per physics step {per_step:.3f}"
+    )
     print()
     print(
         "simulate includes 150 settling steps (0.3 s) the bare loops also run, and records "

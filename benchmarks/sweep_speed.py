@@ -23,7 +23,7 @@ import numpy as np
 
 from twowheel_mj import sweep
 from twowheel_mj.sim import simulate
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 MAP_GRID = {
     "com_height": list(np.linspace(0.4, 3.1, 10)),
@@ -61,7 +61,10 @@ def main() -> None:
     args = parser.parse_args()
     duration = 3.0 if args.quick else 10.0
     cpus = os.cpu_count()
-    cases = sweep.expand_grid(MAP_GRID, duration=duration, ramp=min(4.0, duration / 2))
+    # the slip study's vehicle (docs/slip_study.md), as the map was measured
+    cases = sweep.expand_grid(
+        MAP_GRID, base=VehicleParams.plain_servo(), duration=duration, ramp=min(4.0, duration / 2)
+    )
     sample = cases[:: 50 if args.quick else 20]  # a slice across h, mu and speed
     steps = sum(round(c.duration / c.params.timestep) for c in sample)
     print(f"part 1: {len(sample)} runs of {duration:g} s ({steps} steps), {cpus} CPUs")

@@ -402,6 +402,7 @@ class SingleEngine:
     """
 
     check_every = CHECK_BLOCK
+    judges_lift = True
 
     def __init__(self, vehicle: Vehicle, *, max_wheel_lift: float | None = MAX_WHEEL_LIFT):
         self.vehicle = vehicle
@@ -487,6 +488,7 @@ class BatchEngine:
     """
 
     check_every = 1
+    judges_lift = False
 
     def __init__(
         self,
@@ -717,7 +719,8 @@ def _check(engine, rows: _Rows, steps: list[int], change_steps, change_segment, 
     sample_steps = np.array(steps[-count:], dtype=np.int64)
     piece = _piece_of(change_steps, sample_steps)
     times = np.maximum(sample_steps - 1, 0) * dt
-    ctrl = np.array([change_ctrl[k] for k in piece], dtype=float)
+    # Only a single run judges a lift by its command; a batch checks flips every sample.
+    ctrl = np.array([change_ctrl[k] for k in piece], dtype=float) if engine.judges_lift else None
     engine.check(rows.since(rows.n - count), times, np.array(change_segment)[piece], ctrl)
 
 
