@@ -189,3 +189,9 @@ def test_cli_rejects_bad_json(tmp_path, capsys):
     bad.write_text("{bad")
     assert cli.main(["sweep", "--file", str(bad)]) == 2
     assert "is not valid JSON" in capsys.readouterr().err
+
+
+def test_run_sweep_names_what_it_takes():
+    # A list of anything but Case is refused by name, not by an AttributeError deep inside.
+    with pytest.raises(TypeError, match=r"a grid \(axis -> values\) or a list of Case; cases\[0\]"):
+        sweep.run_sweep([1, 2])

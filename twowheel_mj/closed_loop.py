@@ -408,7 +408,6 @@ def simulate_closed_loop(
     record_every: int = 5,
     timeout_factor: float = 3.0,
     timeout_margin: float = 2.0,
-    check_half_width: bool = True,
 ) -> ClosedLoopRun:
     """Drive ``program`` on the MuJoCo vehicle, each segment ending on its condition.
 
@@ -435,7 +434,6 @@ def simulate_closed_loop(
       record_every: sample period (physics steps).
       timeout_factor, timeout_margin: a segment still running after
         ``timeout_factor`` x its planned duration + ``timeout_margin`` s is ended and flagged.
-      check_half_width: refuse a program planned for another L (as `twowheel_mj.sim.simulate`).
 
     Raises:
       ValueError: a bad argument (named), speeds beyond the servo range.
@@ -443,7 +441,7 @@ def simulate_closed_loop(
     """
     choice("judge", judge, JUDGES)
     choice("reference", reference, ("plan", "segment"))
-    check_program(program, vehicle, check_half_width=check_half_width)
+    check_program(program, vehicle)
     if heading_gain is not None:
         heading_gain = finite_number("heading_gain", heading_gain, "1/s", minimum=0, strict=True)
     stop_lead = finite_number("stop_lead", stop_lead, "s", minimum=0.0)

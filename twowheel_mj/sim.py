@@ -20,6 +20,7 @@ import math
 import mujoco
 import numpy as np
 
+from twowheel_mj.inputs import integer
 from twowheel_mj.profiles import CommandProfile, profile_program
 from twowheel_mj.segments import Program
 from twowheel_mj.stepping import (
@@ -59,21 +60,21 @@ about four times this at their peak, so a run stays near 1 GiB; longer programs 
 before running, naming the longest duration that fits."""
 
 
-def check_program(program: Program, vehicle: Vehicle, *, check_half_width: bool = True) -> None:
+def check_program(program: Program, vehicle: Vehicle) -> None:
     """Refuse, before running, a program this vehicle cannot drive as planned.
 
     Raises:
       ValueError: a segment's wheel speed beyond the servo's range (names the segment and both
-        units), or a program planned for another L (unless ``check_half_width`` is False).
+        units), or a program planned for another L (the vehicle owns L: plan the program from it).
     """
     if not isinstance(program, Program):
         raise ValueError(f"program must be a Program, got {type(program).__name__}")
     geometry = vehicle.geometry
-    if check_half_width and not math.isclose(program.half_width, geometry.half_width, rel_tol=1e-9):
+    if not math.isclose(program.half_width, geometry.half_width, rel_tol=1e-9):
         raise ValueError(
             f"program is planned for half_width {program.half_width:g} m but the vehicle has "
             f"L = {geometry.half_width:g} m; plan it for this vehicle (e.g. "
-            f"stadium(half_width={geometry.half_width:g})) or pass check_half_width=False"
+            f"stadium(half_width={geometry.half_width:g}))"
         )
     limit = geometry.max_wheel_speed
     for i, segment in enumerate(program.segments):
@@ -137,9 +138,7 @@ class RunPlan:
 
 def check_record_every(record_every: int) -> int:
     """``record_every`` if it is an integer >= 1 (steps), else ValueError naming it."""
-    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-        raise ValueError(f"record_every must be an integer >= 1 step, got {record_every!r}")
-    return record_every
+    return integer("record_every", record_every, "step", minimum=1)
 
 
 def check_recording_size(
@@ -170,7 +169,6 @@ def plan_run(
     start: str = "rest",
     end: str = "rest",
     max_accel: float | None = None,
-    check_half_width: bool = True,
 ) -> RunPlan:
     """Validate ``program`` for ``vehicle`` and turn it into steps and commands.
 
@@ -181,13 +179,12 @@ def plan_run(
       profile, transition, start, end: the motion profile (`twowheel_mj.profiles`).
       max_accel: wheel acceleration limit of the ramp profile (m/s^2); default the vehicle's
         `VehicleParams.accel_limit`.
-      check_half_width: refuse a program planned for another L.
 
     Raises:
       ValueError: as `check_program`, a bad option, or a recording too large.
     """
     check_record_every(record_every)
-    check_program(program, vehicle, check_half_width=check_half_width)
+    check_program(program, vehicle)
     if max_accel is None:
         max_accel = vehicle.params.accel_limit
     command = profile_program(
@@ -246,7 +243,6 @@ def simulate(
     start: str = "rest",
     end: str = "rest",
     max_accel: float | None = None,
-    check_half_width: bool = True,
 ) -> Trajectory:
     """Drive ``program`` open loop on the MuJoCo vehicle and record what the physics did.
 
@@ -269,7 +265,6 @@ def simulate(
       end: ``"rest"`` (default: ramp down to rest) or ``"at-speed"`` (stop recording while the
         last segment still holds its speeds).
       max_accel: wheel acceleration limit (m/s^2); default the vehicle's ``accel_limit``.
-      check_half_width: refuse a program planned for another L.
 
     Returns:
       The `Trajectory`, t = 0 at the program's start, P placed at ``program.pose0``.
@@ -282,7 +277,7 @@ def simulate(
     vehicle = _vehicle(params, vehicle)
     plan = plan_run(
         program, vehicle, record_every=record_every, profile=profile, transition=transition,
-        start=start, end=end, max_accel=max_accel, check_half_width=check_half_width,
+        start=start, end=end, max_accel=max_accel,
     )  # fmt: skip
     return run_plan(plan, vehicle, record_every=record_every, max_wheel_lift=max_wheel_lift)
 
@@ -335,8 +330,7 @@ def simulate_controlled(
       SimulationError: a MuJoCo warning, a flip or lifted wheel, or ``max_steps`` exceeded.
     """
     check_record_every(record_every)
-    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-        raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
+    integer("max_steps", max_steps, minimum=1)
     engine = SingleEngine(vehicle, max_wheel_lift=max_wheel_lift)
     engine.settle(pose0)
     timestep = float(vehicle.model.opt.timestep)

@@ -213,6 +213,12 @@ def run_sweep(
         if base is not None:
             raise ValueError("base applies to a grid, not to a list of cases")
         cases = list(grid)
+        for i, case in enumerate(cases):
+            if not isinstance(case, Case):
+                raise TypeError(
+                    f"run_sweep takes a grid (axis -> values) or a list of Case; cases[{i}] is "
+                    f"a {type(case).__name__}"
+                )
     extra = sorted({name for case in cases for name, _ in case.axes} - set(CASE_COLUMNS)
                    - set(DRIVE_AXES))  # fmt: skip
     columns = (*CASE_COLUMNS, *extra, *slip.METRIC_COLUMNS, *RUN_COLUMNS)
