@@ -129,10 +129,9 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "Paper Fig. 2: motion of P for V_R = 5 m/s and V_L in {0, 2.5, 4, 5, 6, 7.5, 10} m/s, "
             "L = 1.8 m, 8 s from heading pi/2. V_R > V_L: CCW, V_R < V_L: CW, V_R = V_L: straight "
             "(Lemmas 1-2). V_L = 10 asks more lateral acceleration than friction gives; "
-            "report.md says what the physics did. Physics starts from rest: while the "
-            "torque-limited servos accelerate, the wheel-speed ratio differs from the command, "
-            "so the steady circles are shifted from the closed form's (which starts at full "
-            "speed); their radii agree.",
+            "report.md says what the physics did. Physics starts from rest on ramps that keep "
+            "the wheel-speed ratio, so P is on the closed-form circle from the start; the dotted "
+            "kinematics is that of the commands sent.",
             8.0,
         ),
         Experiment(
@@ -524,16 +523,18 @@ def _report(vehicle, cases, paths, figures, *, quick: bool, elapsed: float) -> s
         f"{MAX_CASE_TIME:g} s) or as the figure states. Analytic values: eqs (5)-(7), (15); "
         "measured: the steady window of `analysis.steady_state` (circle fit of P for R, slope "
         "of theta for omega, mean forward speed for V_P). Final pose error: measured minus "
-        "closed-form pose at the end. Measured type: Table 1 applied to V = V_P -+ omega L from "
+        "the kinematics of the commands sent (`Trajectory.reference`) at the end. Measured "
+        "type: Table 1 applied to V = V_P -+ omega L from "
         f"the measured V_P and omega (tolerance {MEASURED_TYPE_TOL} m/s). a: the plan's "
         "centripetal acceleration of the centre of mass, omega^2 sqrt(R^2 + x_cm^2) with "
         f"x_cm = {geometry.com_offset:.3f} m; regime: no-slip below {0.5 * limit:.2f} m/s^2, "
-        f"near the limit up to {limit:.2f}, beyond it above. The large final position errors of "
-        "fast cases are mostly the start transient: the physics starts from rest and the "
-        "torque-limited servos take about 1-2 s to reach speed, while the closed form starts at "
-        "full speed, so the vehicle lags (and, in a turn, its circle is shifted); R, omega and "
-        "V_P measure the steady motion after it. Captions cite the project's reading of the "
-        "paper where it contradicts itself as paper_notes.md #N: item N of docs/paper_notes.md "
+        f"near the limit up to {limit:.2f}, beyond it above. Each run starts from rest on an "
+        "acceleration-limited ramp that keeps the wheel-speed ratio (`twowheel_mj.profiles`) "
+        "and ends while it holds its speeds, so its command time equals the case's duration and "
+        "P stays on the closed-form circle; the final errors grow with speed (about 9 ms of "
+        "lag behind the command: the servo loop and contact creep, docs/motion_profiles.md). "
+        "R, omega and V_P measure the cruise after the ramp. Captions cite the project's "
+        "reading of the paper where it contradicts itself as paper_notes.md #N: item N of docs/paper_notes.md "
         "in the twowheel-mj repository.",
         "",
         "## Constant-speed cases (Figs. 2-12)",
