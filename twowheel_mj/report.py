@@ -534,8 +534,8 @@ def _report(vehicle, cases, paths, figures, *, quick: bool, elapsed: float) -> s
         "P stays on the closed-form circle; the final errors grow with speed (about 9 ms of "
         "lag behind the command: the servo loop and contact creep, docs/motion_profiles.md). "
         "R, omega and V_P measure the cruise after the ramp. Captions cite the project's "
-        "reading of the paper where it contradicts itself as paper_notes.md #N: item N of docs/paper_notes.md "
-        "in the twowheel-mj repository.",
+        "reading of the paper where it contradicts itself as paper_notes.md #N: item N of "
+        "docs/paper_notes.md in the twowheel-mj repository.",
         "",
         "## Constant-speed cases (Figs. 2-12)",
         "",
