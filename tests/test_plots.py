@@ -186,13 +186,13 @@ def test_path_figure_draws_every_sample_and_the_plan(bowtie_run, tmp_path):
     for planned in (plan.pose[:, :2], plan.left, plan.right):
         assert draws(path, *planned.T)
     assert draws(path, *program.waypoints()[:, :2].T)
-    # Open loop, P stays within 0.2 m of the planned path: the torque-limited servos' start and
-    # stop transients (~0.13 m at 1 m/s) and the spins' lag; measured 0.135 m.
-    assert distance_to_curve(trajectory.pose[:, :2], plan.pose[:, :2]).max() < 0.2
-    # (b): x-t and y-t of P, physics by segment, the plan whole
+    # Open loop on ramps that stop between segments, P stays within 1 cm of the planned path
+    # (measured 3.1 mm; with step commands 0.135 m, the start and stop transients).
+    assert distance_to_curve(trajectory.pose[:, :2], plan.pose[:, :2]).max() < 0.01
+    # (b): x-t and y-t of P, physics by segment, the kinematics of the commands sent whole
     for ax, axis in ((x_t, 0), (y_t, 1)):
         assert covers(ax, np.column_stack([trajectory.t, trajectory.pose[:, axis]]))
-        assert draws(ax, plan.t, plan.pose[:, axis])
+        assert draws(ax, trajectory.t, trajectory.reference[:, axis])
 
 
 def test_path_figure_without_physics_draws_the_plan_and_says_why(bowtie_run, tmp_path):

@@ -306,7 +306,8 @@ def path_figure(
     dt: float = 0.05,
 ) -> Figure:
     """Figs 16, 18: (a) the path by segment (P solid, right dash-dot, left dashed, plan dotted);
-    (b) the time responses x-t, y-t of P by segment, physics solid and kinematics dashed."""
+    (b) the time responses x-t, y-t of P by segment, physics solid and the kinematics of the
+    commands sent (``physics.reference``) dashed."""
     plan = program.sample(dt)
     figure = _figure(12.0, 6.0)
     grid = figure.add_gridspec(2, 2, width_ratios=(1.2, 1.0))
@@ -379,8 +380,16 @@ def path_figure(
                         color=segment_rgba(k),
                         linewidth=1.8,
                     )
-        ax.plot(plan.t, plan.pose[:, axis], "--", color="black", linewidth=0.9)
-        for start in program.start_times()[1:-1]:
+        # In time, the reference is the kinematics of the commands sent (their ramps and stops
+        # shift the paper's timing); without a run, the plan's own timing.
+        reference = None if physics is None else physics.reference
+        if reference is not None:
+            ax.plot(physics.t, reference[:, axis], "--", color="black", linewidth=0.9)
+            starts = physics.t[physics.segment_end_indices(n_segments)[:-1]]
+        else:
+            ax.plot(plan.t, plan.pose[:, axis], "--", color="black", linewidth=0.9)
+            starts = program.start_times()[1:-1]
+        for start in starts:
             ax.axvline(start, color="gray", linewidth=0.4)
         ax.set_xlabel("t (s)")
         ax.set_ylabel(("x", "y")[axis] + " of P (m)")
