@@ -22,7 +22,8 @@ import numpy as np
 from twowheel_mj import kinematics
 from twowheel_mj.analysis import fit_circle
 from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import raise_on_warning, settled_data, simulate
+from twowheel_mj.sim import raise_on_warning, simulate
+from twowheel_mj.stepping import SingleEngine
 from twowheel_mj.vehicle import Vehicle
 
 V_LEFT, V_RIGHT = 2.0, 1.0
@@ -45,10 +46,11 @@ def main() -> None:
     model, geometry = vehicle.model, vehicle.geometry
     radius = float(kinematics.turning_radius(V_LEFT, V_RIGHT, geometry.half_width))
     pos = vehicle.sensor_slices()["axle_pos"]
-    data = settled_data(vehicle, (0.0, 0.0, 0.0))
-    data.ctrl[[vehicle.index.left_motor, vehicle.index.right_motor]] = (
-        np.array([V_LEFT, V_RIGHT]) / geometry.wheel_radius
-    )
+    engine = SingleEngine(vehicle)
+    engine.settle((0.0, 0.0, 0.0))
+    data = engine.data
+    # through the runner's servo model (the load feedforward), as `simulate` drives the wheels
+    engine.set_ctrl(np.array([V_LEFT, V_RIGHT]) / geometry.wheel_radius)
     per_sample = int(round(0.1 / model.opt.timestep))
     samples = 600  # one simulated minute at 10 Hz
     mujoco.mj_step(model, data, nstep=int(round(2.0 / model.opt.timestep)))  # start transient
