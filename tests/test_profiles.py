@@ -425,3 +425,41 @@ def test_vehicle_file_errors_name_the_file(tmp_path):
         VehicleParams.from_json(str(typo))
     with pytest.raises(ValueError, match=r"vehicle file .*missing\.json' does not exist"):
         VehicleParams.from_json(str(tmp_path / "missing.json"))
+
+
+@pytest.mark.parametrize("start", ["rest", "at-speed"])
+@pytest.mark.parametrize("transition", ["stop", "blend"])
+def test_ending_at_speed_keeps_the_command_time(start, transition):
+    # end="at-speed" drops the last ramp down but keeps the last segment's command time equal
+    # to its planned duration: the profile still ends on the program's final waypoint (stop) and
+    # on its speeds. Closed form against closed form: round-off only (measured 4e-15).
+    program = Program((Segment(2.0, 1.0, 6.0), Segment(1.0, 1.0, 3.0)), half_width=1.8)
+    command = profile_program(program, start=start, end="at-speed", transition=transition,
+                              max_accel=1.0)  # fmt: skip
+    np.testing.assert_allclose(command.speeds[-1], (1.0, 1.0), rtol=0, atol=0)
+    if transition == "stop":
+        np.testing.assert_allclose(
+            command.pose(command.segment_ends), program.waypoints()[1:], rtol=0, atol=1e-12
+        )
+
+
+def test_drive_cli_reports_the_profile_and_takes_a_vehicle_file(tmp_path, capsys):
+    from twowheel_mj.cli import main
+
+    small = tmp_path / "small.json"
+    small.write_text(json.dumps(SMALL_ROBOT), encoding="utf-8")
+    argv = ["drive", "--vl", "1.0", "--vr", "1.2", "--duration", "4", "--json",
+            "--vehicle", str(small), "--max-accel", "0.5"]  # fmt: skip
+    assert main(argv) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert (result["profile"], result["start"], result["max_accel"]) == ("ramp", "rest", 0.5)
+    # R = L (V_R + V_L) / (V_R - V_L) = 0.25 * 2.2 / 0.2 = 2.75 m on the file's L = 0.25 m
+    assert result["radius_analytic"] == pytest.approx(2.75, rel=1e-12)
+    assert result["radius_measured"] == pytest.approx(2.75, rel=5e-3)  # the 0.5% target
+    # the final pose against the kinematics of the commands sent: within 0.5% of the distance
+    distance = 1.1 * 4.0
+    error = math.dist(result["final_pose_measured"][:2], result["final_pose_analytic"][:2])
+    assert error < 0.005 * distance
+    assert main(["path", "stadium", "--json", "--transition", "blend", "--start", "at-speed"]) == 0
+    path = json.loads(capsys.readouterr().out)
+    assert (path["transition"], path["start"]) == ("blend", "at-speed")

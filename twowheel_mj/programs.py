@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from twowheel_mj._resources import programs_dir
-from twowheel_mj.inputs import finite_number, positive, read_json_file, require
+from twowheel_mj.inputs import finite_number, is_number, positive, read_json_file, require
 from twowheel_mj.segments import PAPER_HALF_WIDTH, Program, Segment
 
 __all__ = [
@@ -40,6 +40,7 @@ __all__ = [
     "MAX_SEGMENTS",
     "bowtie",
     "load_program",
+    "plan_for",
     "program_from_dict",
     "program_to_dict",
     "resolve_program",
@@ -199,10 +200,14 @@ def load_program(path: str | Path, *, half_width: float | None = None) -> Progra
       ValueError: for a missing, unreadable, special or too large file, malformed JSON or a
         malformed program; the message names the file and the entry.
     """
-    file = Path(path)
+    return _read_program(Path(path), half_width)[0]
+
+
+def _read_program(file: Path, half_width: float | None) -> tuple[Program, Any]:
+    """The program in ``file`` planned for ``half_width``, and the parsed JSON it came from."""
     data = read_json_file(file, what="program file")
     try:
-        return program_from_dict(data, half_width=half_width)
+        return program_from_dict(data, half_width=half_width), data
     except ValueError as error:
         raise ValueError(f"program file {str(file)!r}: {error}") from None
 
@@ -235,16 +240,32 @@ def bowtie(*, half_width: float | None = None) -> Program:
 
 def resolve_program(name_or_path: str, *, half_width: float | None = None) -> Program:
     """A built-in by name ('stadium', 'bowtie') or a JSON program file by path."""
+    return plan_for(name_or_path, half_width=half_width)[0]
+
+
+def plan_for(name_or_path: str, *, half_width: float | None) -> tuple[Program, float | None]:
+    """A built-in or a JSON program file, planned for the vehicle's L (the vehicle owns L),
+    read once.
+
+    Returns:
+      The program, and the L (m) a file was written for when it differs from ``half_width``
+      (its wheel-speed segments keep their speeds, so their path changes); None otherwise.
+    """
     if not isinstance(name_or_path, str) or not name_or_path.strip():
         raise ValueError(
             f"program must be a built-in ({', '.join(BUILTIN_PROGRAMS)}) or a .json file, got "
             f"{name_or_path!r}"
         )
-    if name_or_path in BUILTIN_PROGRAMS:
-        return load_program(programs_dir() / f"{name_or_path}.json", half_width=half_width)
+    if name_or_path in BUILTIN_PROGRAMS:  # geometric segments: re-planned without a change
+        return load_program(programs_dir() / f"{name_or_path}.json", half_width=half_width), None
     if not name_or_path.endswith(".json") and not Path(name_or_path).exists():
         raise ValueError(
             f"program {name_or_path!r} is neither a built-in ({', '.join(BUILTIN_PROGRAMS)}) "
             "nor an existing .json file"
         )
-    return load_program(name_or_path, half_width=half_width)
+    program, data = _read_program(Path(name_or_path), half_width)
+    written = data.get("half_width", PAPER_HALF_WIDTH)
+    differs = half_width is not None and not (
+        is_number(written) and math.isclose(written, half_width, rel_tol=1e-9)
+    )
+    return program, (float(written) if differs and is_number(written) else None)

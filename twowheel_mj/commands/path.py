@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 
 import numpy as np
 
@@ -50,18 +49,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from twowheel_mj import analysis
-    from twowheel_mj.programs import BUILTIN_PROGRAMS, resolve_program
+    from twowheel_mj.programs import plan_for
     from twowheel_mj.sim import simulate
     from twowheel_mj.vehicle import Vehicle
 
     vehicle = Vehicle.build(vehicle_params(args))
     check_outputs(args, vehicle)
     length = vehicle.geometry.half_width
-    program = resolve_program(args.program, half_width=length)
-    planned_for = resolve_program(args.program).half_width
-    if args.program not in BUILTIN_PROGRAMS and not math.isclose(planned_for, length, rel_tol=1e-9):
+    program, written_for = plan_for(args.program, half_width=length)  # the vehicle owns L
+    if written_for is not None:
         note(
-            f"{args.program} is planned for L = {planned_for:g} m; its segments were "
+            f"{args.program} is planned for L = {written_for:g} m; its segments were "
             f"re-planned for this vehicle's L = {length:g} m (wheel-speed segments keep their "
             "speeds, so their path changes)"
         )
