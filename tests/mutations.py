@@ -106,8 +106,8 @@ MUTATIONS = (
         "tests/test_motion.py",
     ),
     _one(
-        "sweep-flip-one-sample-short", "twowheel_mj/sweep.py",
-        "n_recorded[sim] = recorded", "n_recorded[sim] = recorded - 1",
+        "sweep-flip-one-sample-short", "twowheel_mj/stepping.py",
+        "self.n_recorded[sim] = self._samples", "self.n_recorded[sim] = self._samples - 1",
         "tests/test_sweep.py::test_a_flip_stops_only_that_run_at_the_serial_runners_time",
     ),
     _one(
@@ -117,7 +117,7 @@ MUTATIONS = (
     ),
     _one(
         "render-chooses-no-backend", "twowheel_mj/render.py",
-        "\n_select_gl_backend()\n", "\n",
+        "\nselect_gl_backend()  # before anything", "\npass  # before anything",
         "tests/test_render.py::test_the_renderer_chooses_a_headless_backend_before_mujoco_loads",
     ),
 )  # fmt: skip

@@ -119,6 +119,16 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
                 "(|R| = L, paper_notes.md #2).",
                 STRAIGHT_TIME,
             ),
+            Experiment(  # one case that slides: its measured values leave the closed form
+                "fig09_vl7.5",
+                "Figs. 8-9",
+                "case",
+                ((7.5, -5.0),),
+                "Paper Fig. 9 (reduced, --quick): V_L = 7.5, V_R = -5 m/s, R = -0.36 m: the "
+                "6.2 m/s^2 it asks of the centre of mass is past the inner wheel's grip, and it "
+                "slides.",
+                3.0,
+            ),
         )
     return (
         Experiment(
