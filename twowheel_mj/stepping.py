@@ -370,13 +370,15 @@ class ServoFeedforward:
         if not self.enabled:
             return ctrl
         if np.ndim(ctrl) == 1:  # one vehicle: plain floats, as this runs at every command
-            return np.array(self._one(float(ctrl[0]), float(ctrl[1]), accel))
+            return np.array(self.one(float(ctrl[0]), float(ctrl[1]), accel))
         ctrl = np.asarray(ctrl, dtype=float)
-        rows = [self._one(float(c[0]), float(c[1]), None if accel is None else accel[i])
+        rows = [self.one(float(c[0]), float(c[1]), None if accel is None else accel[i])
                 for i, c in enumerate(ctrl.reshape(-1, 2))]  # fmt: skip
         return np.array(rows).reshape(ctrl.shape)
 
-    def _one(self, left: float, right: float, accel) -> tuple[float, float]:
+    def one(self, left: float, right: float, accel) -> tuple[float, float]:
+        """Servo commands (rad/s) for one vehicle's wheel-speed commands (rad/s), changing at
+        ``accel`` ((left, right) rad/s^2, or None)."""
         r, length, gain = self._r, self._length, self._gain
         speed = 0.5 * r * (left + right)
         rate = r * (right - left) / (2.0 * length)
@@ -453,7 +455,11 @@ class SingleEngine:
     def set_ctrl(self, ctrl: np.ndarray, accel: np.ndarray | None = None) -> None:
         """Command wheel speeds ``ctrl`` (left, right) (rad/s), changing at ``accel``
         (rad/s^2, or None), through the servo model."""
-        self.data.ctrl[self._motors] = self._servo(ctrl, accel)
+        servo = self._servo
+        if servo.enabled:  # plain floats: a ramp sets a command every step
+            self.data.ctrl[self._motors] = servo.one(float(ctrl[0]), float(ctrl[1]), accel)
+        else:
+            self.data.ctrl[self._motors] = ctrl
 
     def step(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.data, nstep=nstep)
