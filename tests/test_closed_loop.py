@@ -171,3 +171,16 @@ def test_path_cli_closed_loop(capsys) -> None:
     assert main(["path", "bowtie", "--closed-loop", "sideways"]) == 2
     err = capsys.readouterr().err
     assert "invalid choice" in err and err.count("\n") == 1
+
+
+def test_a_ramped_duration_segment_lasts_its_command_time(vehicle) -> None:
+    # A moving segment that ends on its duration, ramped: it covers its full command time
+    # (ramps included) and ends at rest, like the open-loop stop profile: 2 m at 1 m/s for 2 s.
+    program = Program((Segment(1.0, 1.0, 2.0), Segment.halt(0.5)), half_width=L)
+    segments = tuple(ClosedLoopSegment(s, Duration()) for s in program.segments)
+    run = simulate_closed_loop(program, vehicle=vehicle, judge="truth", segments=segments)
+    end = run.trajectory.segment_end_indices(2)[0]
+    # 2 m to the servo lag and contact compliance: measured 2.003 m (1.632 m when it ended on
+    # wall time, still moving); 1 cm is the closed-loop bound
+    assert run.trajectory.x[end] == pytest.approx(2.0, abs=0.01)
+    assert np.all(np.abs(run.trajectory.ctrl[end]) < 0.05)  # at rest, up to the last step's

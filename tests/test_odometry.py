@@ -84,8 +84,9 @@ def test_noise_is_seeded() -> None:
     ids=["straight", "arc"],
 )
 def test_odometry_equals_truth_without_slip(vehicle, segment, position_tol) -> None:
-    # Step commands, as these bounds were measured: a ramp's soft-contact creep (1.9 mm over the
-    # 5 m straight's two ramps) would swamp the integration error this test isolates.
+    # Step commands, as these bounds were measured: while a ramp accelerates P runs up to 9 mm
+    # ahead of the wheels' odometry (docs/motion_profiles.md), which would swamp the
+    # integration error this test isolates.
     trajectory = simulate(Program((segment,)), vehicle=vehicle, profile="step")
     odometry = dead_reckon(trajectory.wheel_angle, NOMINAL, (0.0, 0.0, 0.0))
     distance = np.hypot(*(trajectory.pose[:, :2] - odometry[:, :2]).T)

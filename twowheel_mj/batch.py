@@ -203,6 +203,10 @@ def _run_batch(
     advance: Callable[[int], None],
 ) -> list[RunResult]:
     """Settle, drive and record one group of cases whose plans share one timing."""
+    # A batch runs the step schedules of its cases (CASE_PROFILE): no planned accelerations
+    # for the servo feedforward, no start at speed; refuse anything else rather than drop it.
+    if any(plan.accels is not None or any(plan.initial_speeds) for plan in plans):
+        raise ValueError("the batch runner takes step-profile plans from rest only")
     engine = BatchEngine(vehicles, nthread=nthread, progress=advance)
     engine.settle([plan.pose0 for plan in plans])
     first = plans[0]

@@ -223,6 +223,7 @@ class _SegmentController:
         self._lead = stop_lead
         self._accel = accel
         self._scale = 0.0
+        self._tau = 0.0
         self.segments = segments
         self._planned_starts = planned_starts
         self.judge = judge
@@ -267,6 +268,7 @@ class _SegmentController:
             _, _, theta, distance = self._judged()
         self._start = (self._time, distance, theta)
         self._scale = 0.0
+        self._tau = 0.0  # command time the ramp has covered in this segment (s)
 
     def _finished(self) -> bool:
         item = self.segments[self.segment]
@@ -288,7 +290,12 @@ class _SegmentController:
                 return True
             direction = math.copysign(1.0, item.segment.center_speed() or 1.0)
             return direction * (dx * math.cos(theta) + dy * math.sin(theta)) <= 0.0
+        if self._ramped(segment):  # a ramped segment lasts its command time, ramps included
+            return self._tau >= segment.duration - 1e-12
         return elapsed >= item.segment.duration - 0.5 * self._dt
+
+    def _ramped(self, segment: Segment) -> bool:
+        return self._accel is not None and (segment.v_left != 0.0 or segment.v_right != 0.0)
 
     def _remaining(self) -> float:
         """Command time left in the running segment (s): what is left of its condition over
@@ -307,6 +314,8 @@ class _SegmentController:
             direction = math.copysign(1.0, segment.center_speed() or 1.0)
             along = (end.point[0] - x) * math.cos(theta) + (end.point[1] - y) * math.sin(theta)
             return direction * along / speed
+        if self._ramped(segment):
+            return segment.duration - self._tau
         return segment.duration - (self._time - t0)
 
     def _ramp_scale(self, top: float) -> float:
@@ -318,6 +327,7 @@ class _SegmentController:
         floor = self._dt / ramp  # keep creeping towards a target the physics fell short of
         stop = math.sqrt(max(2.0 * self._remaining() / ramp, 0.0))
         self._scale = min(1.0, self._scale + self._dt / ramp, max(stop, floor))
+        self._tau += self._scale * self._dt
         return self._scale
 
     def _timed_out(self) -> bool:

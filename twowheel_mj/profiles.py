@@ -42,7 +42,9 @@ The jerk limits (``max_jerk``) have no counterpart here: ramps are linear.
 The physics is compared with the kinematics of the command actually sent: the per-step
 staircase `schedule` returns, composed exactly by `twowheel_mj.kinematics.integrate_pieces`.
 `CommandProfile.pose` is the continuous form (closed form in tau for ratio-preserving pieces,
-Gauss-Legendre quadrature for blends); the two agree to O(dt^2).
+Gauss-Legendre quadrature for blends); the two agree to O(dt^2) at every step boundary. A run
+that ends at speed ends on the last whole step: its last sample trails `pose(duration)` by up
+to half a step of motion (V dt / 2).
 """
 
 from __future__ import annotations
@@ -148,8 +150,8 @@ class CommandProfile:
         interval = np.clip(np.searchsorted(self.times, mid, side="right") - 1, 0,
                            len(self.segment) - 1)  # fmt: skip
         segment = self.segment[interval]
-        if steps == 0:
-            return np.zeros(1, dtype=np.int64), np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
+        if steps == 0:  # no physics step: one empty piece, so the run is its settled sample
+            return np.zeros(2, dtype=np.int64), self.speeds[:1].copy(), self.segment[:1].copy()
         change = np.any(speeds[1:] != speeds[:-1], axis=1) | (segment[1:] != segment[:-1])
         first = np.concatenate([[0], np.flatnonzero(change) + 1])
         starts = np.append(first, steps).astype(np.int64)

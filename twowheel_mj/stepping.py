@@ -343,9 +343,10 @@ class ServoFeedforward:
 
     so F_L,R = (m d / 2) (omega^2 +- V_P omega / L), from eqs. (5)-(7) of the commanded speeds.
     A planned acceleration (a_P of P, alpha of the heading) adds m a_P / 2 -+ I_P alpha / (2 L)
-    to the forces and I_w a / r to each wheel's torque (I_P the yaw inertia about P, I_w the
-    wheel's spin inertia). The servo is sent ctrl + tau / kv (rad/s), tau = r F (+ I_w a / r):
-    the speed plus the error that makes the torque. Exact for rolling without slip; slip and
+    to the forces and I_w a_w to each wheel's torque (a_w its commanded spin acceleration,
+    rad/s^2; I_P the yaw inertia about P, I_w the wheel's spin inertia). The servo is sent
+    ctrl + tau / kv (rad/s), tau = r F (+ I_w a_w): the speed plus the error that makes the
+    torque. Exact for rolling without slip; slip and
     unplanned jumps are left to the loop.
 
     Args:
@@ -372,7 +373,8 @@ class ServoFeedforward:
         if np.ndim(ctrl) == 1:  # one vehicle: plain floats, as this runs at every command
             return np.array(self.one(float(ctrl[0]), float(ctrl[1]), accel))
         ctrl = np.asarray(ctrl, dtype=float)
-        rows = [self.one(float(c[0]), float(c[1]), None if accel is None else accel[i])
+        accels = None if accel is None else np.asarray(accel, dtype=float).reshape(-1, 2)
+        rows = [self.one(float(c[0]), float(c[1]), None if accels is None else accels[i])
                 for i, c in enumerate(ctrl.reshape(-1, 2))]  # fmt: skip
         return np.array(rows).reshape(ctrl.shape)
 
@@ -677,10 +679,8 @@ def run(engine, source: CommandSource, *, record_every: int) -> Recording:
             sample |= source.observe(step, sensordata)
             done = source.done
             if not done:
-                command, accel, segment, left = source.command()
-                if command is not ctrl:
-                    ctrl = command
-                    engine.set_ctrl(ctrl, accel)
+                ctrl, accel, segment, left = source.command()
+                engine.set_ctrl(ctrl, accel)
                 change_steps.append(step)
                 change_ctrl.append(ctrl)
                 change_segment.append(segment)

@@ -80,7 +80,12 @@ def add_motion_options(parser: argparse.ArgumentParser, *, transitions: bool) ->
 def motion_options(args: argparse.Namespace, vehicle) -> dict[str, Any]:
     """The profile keywords of `twowheel_mj.sim.simulate` the options describe, with the
     acceleration limit resolved (for the JSON output too)."""
-    accel = vehicle.params.accel_limit if args.max_accel is None else args.max_accel
+    from twowheel_mj.inputs import finite_number
+
+    if args.max_accel is None:
+        accel = vehicle.params.accel_limit
+    else:  # checked whatever the profile, so a bad value is never silently ignored
+        accel = finite_number("--max-accel", args.max_accel, "m/s^2", minimum=0.0, strict=True)
     options = {"profile": args.profile, "start": args.start, "max_accel": accel}
     if hasattr(args, "transition"):
         options["transition"] = args.transition

@@ -52,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
     trajectory = simulate(program, vehicle=vehicle, end="at-speed", **motion)
     steady = analysis.steady_state(trajectory, args.vl, args.vr)
     # The kinematics of the commands sent: with the ramp's command time tau equal to the
-    # duration, this is the paper's closed form at t = duration.
+    # duration, this is the paper's closed form at t = duration, to within the run's last
+    # partial physics step (the run ends on a whole step).
     planned_end = trajectory.reference[-1]
     measured_end = trajectory.pose[-1]
     if args.csv is not None:
