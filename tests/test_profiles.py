@@ -374,7 +374,7 @@ def small_robot():
 
 
 # Measured from rest (largest distance from the closed form / bound; final pose / bound):
-#   turn (1.0, 1.2), R = 2.75 m, 0.44 m/s^2, 8 s: 0.9 mm / 13.8 mm;  P ends 0.09 mm off its reference
+#   turn (1.0, 1.2), R = 2.75 m, 0.44 m/s^2, 8 s: 0.9 mm / 13.8 mm;  P ends 0.09 mm off
 #   spin (-0.5, 0.5), 5 s:                        0.001 mm / 10 mm;  0.07 mm / 12.5 mm
 @pytest.mark.parametrize(("v_left", "v_right", "duration"), [(1.0, 1.2, 8.0), (-0.5, 0.5, 5.0)])
 def test_small_robot_drives_with_the_same_fidelity(small_robot, v_left, v_right, duration):
