@@ -289,3 +289,11 @@ def test_a_servo_bounce_is_not_blamed_on_the_turn():
     with pytest.raises(SimulationError, match=r"far below both limits, so not the turn: the "
                        r"wheels bounce .* lower actuator_kv"):  # fmt: skip
         simulate(program, small)
+
+
+@pytest.mark.parametrize("profile", ["ramp", "step"])
+def test_a_program_with_no_physics_step_is_its_settled_sample(vehicle, profile):
+    # Shorter than half a step rounds to no step: one sample, the settled start, at rest.
+    trajectory = simulate(Program((Segment(1.0, 1.0, 0.0),)), vehicle=vehicle, profile=profile)
+    assert len(trajectory) == 1 and trajectory.t[0] == 0.0
+    np.testing.assert_array_equal(trajectory.reference, [[0.0, 0.0, 0.0]])
