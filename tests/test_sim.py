@@ -241,10 +241,15 @@ def test_cli_drive_json(capsys, tmp_path):
     assert csv.read_text().splitlines()[1].startswith("t,x,y,theta")
 
 
-def test_cli_drive_straight_radius_is_null(capsys):
-    assert main(["drive", "--vl", "1", "--vr", "1", "--duration", "3", "--json"]) == 0
+@pytest.mark.parametrize(
+    ("speed", "radius", "kind"), [(1.0, "inf", "II"), (-1.0, "-inf", "VIII"), (0.0, "nan", "V")]
+)
+def test_cli_json_tells_straight_forward_backward_and_halt_apart(capsys, speed, radius, kind):
+    argv = ["drive", "--vl", str(speed), "--vr", str(speed), "--duration", "3", "--json"]
+    assert main(argv) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["radius_analytic"] is None and result["motion_type"] == "II"
+    assert result["radius_analytic"] == radius and result["motion_type"] == kind
+    assert math.isnan(float(radius)) or float(radius) == math.copysign(math.inf, speed)
 
 
 def test_cli_path_json(capsys):

@@ -149,7 +149,9 @@ def check_outputs(args: argparse.Namespace, vehicle) -> None:
 
 
 def jsonable(value: Any) -> Any:
-    """numpy and non-finite floats made JSON-safe: arrays to lists, inf/nan to None."""
+    """numpy and non-finite floats made JSON-safe: arrays to lists; +inf, -inf and nan to the
+    strings "inf", "-inf" and "nan" (straight forward, straight backward and a halt stay apart;
+    ``float()`` reads each back)."""
     if isinstance(value, dict):
         return {k: jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple | np.ndarray):
@@ -157,7 +159,7 @@ def jsonable(value: Any) -> Any:
     if isinstance(value, np.generic):
         value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
-        return None
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
     return value
 
 
