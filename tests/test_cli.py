@@ -66,3 +66,20 @@ def test_only_the_command_layer_knows_argparse():
     library = [p for p in package.rglob("*.py") if "commands" not in p.parts and p.name != "cli.py"]
     assert len(library) > 10
     assert [p.name for p in library if "argparse" in p.read_text()] == []
+
+
+def test_the_package_exports_what_a_user_reaches_for_without_loading_mujoco():
+    # The analytic half is imported eagerly; the physics names load mujoco on first use only.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, twowheel_mj\n"
+        "assert 'mujoco' not in sys.modules, 'import twowheel_mj loaded mujoco'\n"
+        "names = ['simulate', 'VehicleParams', 'Vehicle', 'Trajectory', 'Program', 'Segment',\n"
+        "         'stadium', 'bowtie', 'profile_program', 'simulate_closed_loop']\n"
+        "assert set(names) <= set(twowheel_mj.__all__)\n"
+        "assert all(callable(getattr(twowheel_mj, n)) for n in names)\n"
+        "assert 'mujoco' in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)

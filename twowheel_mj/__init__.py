@@ -1,6 +1,9 @@
 """twowheel-mj: Liaw et al.'s two-wheel constant-speed vehicle, analytic and in MuJoCo physics.
 
-The analytic half (`kinematics`, `motion`, `segments`, `programs`) imports numpy only.
+The analytic half (`kinematics`, `motion`, `segments`, `programs`, `profiles`) imports numpy
+only and is imported here. The physics names a user reaches for first (`simulate`,
+`VehicleParams`, `Vehicle`, `Trajectory`, `simulate_closed_loop`) are exported too, but loaded
+on first use, so ``import twowheel_mj`` does not load MuJoCo.
 """
 
 from twowheel_mj.kinematics import (
@@ -15,16 +18,40 @@ from twowheel_mj.kinematics import (
     yaw_rate,
 )
 from twowheel_mj.motion import MotionType, classify, classify_array
+from twowheel_mj.profiles import CommandProfile, profile_program
 from twowheel_mj.programs import bowtie, load_program, program_from_dict, stadium
 from twowheel_mj.segments import KinematicTrajectory, Program, Segment
 
 __version__ = "0.1.0"
 
+_PHYSICS = {  # name -> module, imported on first use (they load mujoco)
+    "simulate": "twowheel_mj.sim",
+    "SimulationError": "twowheel_mj.stepping",
+    "Trajectory": "twowheel_mj.trajectory",
+    "Vehicle": "twowheel_mj.vehicle",
+    "VehicleParams": "twowheel_mj.vehicle",
+    "simulate_closed_loop": "twowheel_mj.closed_loop",
+}
+
+
+def __getattr__(name: str):
+    if name in _PHYSICS:
+        import importlib
+
+        return getattr(importlib.import_module(_PHYSICS[name]), name)
+    raise AttributeError(f"module 'twowheel_mj' has no attribute {name!r}")
+
+
 __all__ = [
+    "CommandProfile",
     "KinematicTrajectory",
     "MotionType",
     "Program",
     "Segment",
+    "SimulationError",
+    "Trajectory",
+    "Vehicle",
+    "VehicleParams",
     "bowtie",
     "center_speed",
     "circle_center",
@@ -33,7 +60,10 @@ __all__ = [
     "from_twist",
     "load_program",
     "pose_at",
+    "profile_program",
     "program_from_dict",
+    "simulate",
+    "simulate_closed_loop",
     "stadium",
     "to_twist",
     "turning_radius",
