@@ -6,6 +6,7 @@ no-slip regime: lateral acceleration V_P^2/|R| below half the friction limit mu 
 3.7 m/s^2.
 """
 
+import csv as csv_module
 import json
 import math
 
@@ -19,7 +20,7 @@ from twowheel_mj.profiles import profile_program
 from twowheel_mj.programs import bowtie, stadium
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import SimulationError, simulate
-from twowheel_mj.trajectory import CSV_COLUMNS, REFERENCE_COLUMNS, Trajectory
+from twowheel_mj.trajectory import CSV_COLUMNS, META_COLUMNS, REFERENCE_COLUMNS, Trajectory
 from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 
@@ -171,11 +172,18 @@ def test_recorded_quantities_are_physical(vehicle):
 def test_csv_and_npz_round_trip(vehicle, tmp_path):
     _, trajectory = drive(vehicle, 1.0, 2.0, 1.0)
     trajectory.to_csv(tmp_path / "run.csv")
-    header = (tmp_path / "run.csv").read_text().splitlines()[1]
+    header = (tmp_path / "run.csv").read_text().splitlines()[0]  # the header comes first
     assert header.startswith("t,x,y,theta,x_left,y_left,x_right,y_right,segment")
-    assert header.split(",") == [*CSV_COLUMNS, *REFERENCE_COLUMNS]
+    assert header.split(",") == [*CSV_COLUMNS, *REFERENCE_COLUMNS, *META_COLUMNS]
     from_csv = Trajectory.from_csv(tmp_path / "run.csv")
     np.testing.assert_array_equal(from_csv.pose, trajectory.pose)  # %.17g is exact
+    assert (from_csv.wheel_radius, from_csv.half_width, from_csv.timestep) == (
+        trajectory.wheel_radius, trajectory.half_width, trajectory.timestep,
+    )  # fmt: skip
+    # what a spreadsheet or csv.DictReader sees: the header, then one row per sample
+    with open(tmp_path / "run.csv", newline="") as handle:
+        rows = list(csv_module.DictReader(handle))
+    assert len(rows) == len(trajectory) and float(rows[-1]["x"]) == trajectory.x[-1]
     trajectory.to_npz(tmp_path / "run.npz")
     from_npz = Trajectory.from_npz(tmp_path / "run.npz")
     np.testing.assert_array_equal(from_npz.normal_force, trajectory.normal_force)
@@ -238,7 +246,7 @@ def test_cli_drive_json(capsys, tmp_path):
     assert result["steady"] is True
     assert result["radius_measured"] == pytest.approx(-5.4, rel=5e-3)
     assert len(result["final_pose_measured"]) == 3
-    assert csv.read_text().splitlines()[1].startswith("t,x,y,theta")
+    assert csv.read_text().splitlines()[0].startswith("t,x,y,theta")
 
 
 @pytest.mark.parametrize(
@@ -302,3 +310,16 @@ def test_a_program_with_no_physics_step_is_its_settled_sample(vehicle, profile):
     trajectory = simulate(Program((Segment(1.0, 1.0, 0.0),)), vehicle=vehicle, profile=profile)
     assert len(trajectory) == 1 and trajectory.t[0] == 0.0
     np.testing.assert_array_equal(trajectory.reference, [[0.0, 0.0, 0.0]])
+
+
+def test_trajectory_to_pandas_and_its_csv_read_back_as_they_are(vehicle, tmp_path):
+    import pandas  # the test extra installs it: a missing one fails here, never skips
+
+    _, trajectory = drive(vehicle, 2.0, 1.0, 1.0)
+    frame = trajectory.to_pandas()
+    assert list(frame.columns) == [*CSV_COLUMNS, *REFERENCE_COLUMNS, *META_COLUMNS]
+    np.testing.assert_array_equal(frame[["x", "y", "theta"]].to_numpy(), trajectory.pose)
+    assert frame["segment"].dtype.kind == "i"
+    trajectory.to_csv(tmp_path / "run.csv")
+    # read with no options, as a user would: the same table, to the last bit (%.17g)
+    pandas.testing.assert_frame_equal(pandas.read_csv(tmp_path / "run.csv"), frame)

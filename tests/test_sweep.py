@@ -195,3 +195,15 @@ def test_run_sweep_names_what_it_takes():
     # A list of anything but Case is refused by name, not by an AttributeError deep inside.
     with pytest.raises(TypeError, match=r"a grid \(axis -> values\) or a list of Case; cases\[0\]"):
         sweep.run_sweep([1, 2])
+
+
+def test_sweep_table_keeps_every_grid_axis_and_drops_into_pandas():
+    import pandas  # noqa: F401  (the test extra installs it: a missing one fails here)
+
+    result = sweep.run_sweep({"speed": [1.0], "radius": [3.6, 10.8]}, duration=1.0)
+    # the grid's own values, bit for bit, beside the wheel speeds Lemma 1 makes of them
+    np.testing.assert_array_equal(result.column("radius"), [3.6, 10.8])
+    assert len(result.where(radius=10.8)) == 1
+    frame = result.to_pandas()
+    assert list(frame.columns) == list(result.columns) and len(frame) == 2
+    assert frame.loc[frame["radius"] == 3.6, "speed"].item() == 1.0

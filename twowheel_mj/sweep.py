@@ -158,6 +158,19 @@ class SweepResult:
         rows = tuple(r for r in self.rows if all(r[k] == v for k, v in equal.items()))
         return SweepResult(self.columns, rows)
 
+    def to_pandas(self):
+        """The table as a ``pandas.DataFrame``, one row per run, columns in CSV order (pandas is
+        optional: ``pip install twowheel-mj[pandas]``).
+
+        Raises:
+          ImportError: pandas is not installed (the message says how to install it).
+        """
+        try:
+            import pandas
+        except ImportError:
+            raise ImportError("to_pandas needs pandas: pip install 'twowheel-mj[pandas]'") from None
+        return pandas.DataFrame(list(self.rows), columns=list(self.columns))
+
     def to_csv(self, path: str | Path | None = None) -> str:
         """The table as CSV text (floats with 17 significant digits); written atomically to
         ``path`` when given."""
@@ -219,8 +232,8 @@ def run_sweep(
                     f"run_sweep takes a grid (axis -> values) or a list of Case; cases[{i}] is "
                     f"a {type(case).__name__}"
                 )
-    extra = sorted({name for case in cases for name, _ in case.axes} - set(CASE_COLUMNS)
-                   - set(DRIVE_AXES))  # fmt: skip
+    # every grid axis is a column (speed and radius too, beside the wheel speeds they give)
+    extra = sorted({name for case in cases for name, _ in case.axes} - set(CASE_COLUMNS))
     columns = (*CASE_COLUMNS, *extra, *slip.METRIC_COLUMNS, *RUN_COLUMNS)
     try:
         runs = run_cases(

@@ -12,7 +12,10 @@ from twowheel_mj.outputs import atomic_write
 from twowheel_mj.segments import PoseColumns
 
 # atomic_write is re-exported: sweep.py imports it from here.
-__all__ = ["CSV_COLUMNS", "ODOMETRY_COLUMNS", "REFERENCE_COLUMNS", "Trajectory", "atomic_write"]
+__all__ = [
+    "CSV_COLUMNS", "META_COLUMNS", "ODOMETRY_COLUMNS", "REFERENCE_COLUMNS", "Trajectory",
+    "atomic_write",
+]  # fmt: skip
 
 # First columns fixed by the CSV contract; the rest follow in this order.
 CSV_COLUMNS = (
@@ -27,6 +30,9 @@ ODOMETRY_COLUMNS = ("x_odom", "y_odom", "theta_odom")
 REFERENCE_COLUMNS = ("x_ref", "y_ref", "theta_ref")
 """Appended last when the trajectory carries the kinematics of its commands."""
 _OPTIONAL = {"odometry": ODOMETRY_COLUMNS, "reference": REFERENCE_COLUMNS}
+META_COLUMNS = ("wheel_radius", "half_width", "timestep")
+"""The run's constants, repeated on every row (last), so that the header is the first line and
+`csv.DictReader`, spreadsheets and ``pandas.read_csv`` read the file as it is."""
 
 _ARRAY_FIELDS = (
     "t", "pose", "left", "right", "segment", "com", "v_forward", "yaw_rate", "wheel_speed",
@@ -103,28 +109,44 @@ class Trajectory(PoseColumns):
             ends[k] = last
         return ends
 
+    def _columns(self) -> tuple[str, ...]:
+        optional = sum(
+            (cols for name, cols in _OPTIONAL.items() if getattr(self, name) is not None), ()
+        )
+        return CSV_COLUMNS + optional + META_COLUMNS
+
     def _table(self) -> np.ndarray:
         extra = [getattr(self, name) for name in _OPTIONAL if getattr(self, name) is not None]
+        meta = np.broadcast_to([self.wheel_radius, self.half_width, self.timestep], (len(self), 3))
         return np.column_stack([
             self.t, self.pose, self.left, self.right, self.segment, self.com, self.v_forward,
             self.yaw_rate, self.wheel_speed, self.wheel_angle, self.ctrl, self.normal_force,
-            self.lift, *extra,
+            self.lift, *extra, meta,
         ])  # fmt: skip
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the samples as CSV (columns `CSV_COLUMNS`, then `ODOMETRY_COLUMNS` and
-        `REFERENCE_COLUMNS` where present; metadata in ``#`` comment lines)."""
-        columns = CSV_COLUMNS + sum(
-            (cols for name, cols in _OPTIONAL.items() if getattr(self, name) is not None), ()
-        )
+        """Write the samples as CSV: the header first, then one row per sample (columns
+        `CSV_COLUMNS`, `ODOMETRY_COLUMNS` and `REFERENCE_COLUMNS` where present, then
+        `META_COLUMNS`), every float with 17 significant digits (exact)."""
         buffer = io.StringIO()
-        buffer.write(
-            f"# wheel_radius={self.wheel_radius!r} half_width={self.half_width!r} "
-            f"timestep={self.timestep!r}\n"
-        )
-        np.savetxt(buffer, self._table(), delimiter=",", header=",".join(columns),
+        np.savetxt(buffer, self._table(), delimiter=",", header=",".join(self._columns()),
                    comments="", fmt="%.17g")  # fmt: skip
         atomic_write(path, buffer.getvalue().encode())
+
+    def to_pandas(self):
+        """The samples as a ``pandas.DataFrame`` with the CSV's columns (pandas is optional:
+        ``pip install twowheel-mj[pandas]``).
+
+        Raises:
+          ImportError: pandas is not installed (the message says how to install it).
+        """
+        try:
+            import pandas
+        except ImportError:
+            raise ImportError("to_pandas needs pandas: pip install 'twowheel-mj[pandas]'") from None
+        frame = pandas.DataFrame(self._table(), columns=list(self._columns()))
+        frame["segment"] = frame["segment"].astype(int)
+        return frame
 
     def to_npz(self, path: str | Path) -> None:
         """Write every field to an ``.npz`` file (no pickled objects)."""
@@ -158,13 +180,12 @@ class Trajectory(PoseColumns):
         if not file.is_file():
             raise ValueError(f"trajectory file {str(file)!r} does not exist")
         with file.open(encoding="utf-8") as handle:
-            meta_line = handle.readline()
             header = handle.readline().strip().split(",")
-        if header[: len(CSV_COLUMNS)] != list(CSV_COLUMNS) or not meta_line.startswith("#"):
+        if header[: len(CSV_COLUMNS)] != list(CSV_COLUMNS) or header[-3:] != list(META_COLUMNS):
             raise ValueError(f"{str(file)!r} is not a twowheel-mj trajectory CSV")
-        meta = dict(item.split("=") for item in meta_line[1:].split())
-        table = np.loadtxt(file, delimiter=",", skiprows=2, ndmin=2)
-        extra = header[len(CSV_COLUMNS) :]
+        table = np.loadtxt(file, delimiter=",", skiprows=1, ndmin=2)
+        meta = dict(zip(META_COLUMNS, table[0, -3:], strict=True))
+        extra = header[len(CSV_COLUMNS) : -3]
         present = {name: cols for name, cols in _OPTIONAL.items() if set(cols) <= set(extra)}
         if len(extra) != sum(len(cols) for cols in present.values()):
             raise ValueError(f"{str(file)!r} has unknown columns {extra}")
