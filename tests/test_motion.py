@@ -1,10 +1,18 @@
 """The nine motion types (Table 1), their boundaries, and the paper's summary items (i)-(viii)."""
 
+import math
+
 import numpy as np
 import pytest
 
 from twowheel_mj import kinematics as kin
-from twowheel_mj.motion import DEFAULT_TOL, MotionType, classify, classify_array
+from twowheel_mj.motion import (
+    DEFAULT_TOL,
+    MotionType,
+    classified_radius,
+    classify,
+    classify_array,
+)
 
 L = 1.8
 
@@ -157,3 +165,19 @@ def test_summary_items_vii_viii_straight_along_y(speed, sign):
 def test_bad_input(args, kwargs, match):
     with pytest.raises(ValueError, match=match):
         classify(*args, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("v_left", "v_right", "radius"),
+    [
+        (1.0, 1.0 + 1e-10, math.inf),  # typed II (straight): R = 3.6e10 m from the bare formula
+        (0.30000000000000004, 0.3, math.inf),  # 0.1 + 0.2: R = -1.9e16 m from the formula
+        (-1.0, -1.0 - 1e-10, -math.inf),  # VIII
+        (-1.0, 1.0 + 1e-10, 0.0),  # a spin
+        (1e-10, -2e-10, math.nan),  # a halt
+        (2.0, 1.0, -5.4),  # off every boundary: the closed form
+    ],
+)
+def test_the_reported_radius_agrees_with_the_type(v_left, v_right, radius):
+    value = classified_radius(v_left, v_right, 1.8)
+    assert value == pytest.approx(radius, rel=1e-12) or (math.isnan(value) and math.isnan(radius))

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from twowheel_mj import kinematics
+from twowheel_mj.motion import classified_radius
 from twowheel_mj.segments import KinematicTrajectory, Program
 from twowheel_mj.trajectory import Trajectory
 
@@ -169,7 +170,7 @@ def steady_state(
     speed = float(np.mean(trajectory.v_forward[window]))
     theta = trajectory.theta[window]
     rate = float(np.polyfit(t[window], theta, 1)[0])
-    radius_analytic = float(kinematics.turning_radius(v_left, v_right, length))
+    radius_analytic = classified_radius(v_left, v_right, length)
     fit = None
     turning = abs(theta[-1] - theta[0]) >= MIN_FIT_ANGLE
     if abs(rate) < RATE_FLOOR:  # no measurable turn: straight, or a halt

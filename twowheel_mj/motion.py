@@ -15,13 +15,14 @@ the left, R > 0, omega < 0. A pivot on one stopped wheel is a turn with |R| = L,
 from __future__ import annotations
 
 import enum
+import math
 
 import numpy as np
 import numpy.typing as npt
 
 from twowheel_mj.inputs import finite_array, finite_number
 
-__all__ = ["DEFAULT_TOL", "MotionType", "classify", "classify_array"]
+__all__ = ["DEFAULT_TOL", "MotionType", "classified_radius", "classify", "classify_array"]
 
 DEFAULT_TOL = 1e-9
 """Default boundary tolerance, m/s.
@@ -126,3 +127,27 @@ def classify(v_left: float, v_right: float, *, tol: float = DEFAULT_TOL) -> Moti
         if np.ndim(value) != 0:
             raise ValueError(f"{name} must be a single number (m/s), got {value!r}")
     return MotionType(int(classify_array(v_left, v_right, tol=tol)))
+
+
+def classified_radius(
+    v_left: float, v_right: float, half_width: float, *, tol: float = DEFAULT_TOL
+) -> float:
+    """The signed turning radius R = L (V_R + V_L)/(V_R - V_L) (m) as its motion type reads it.
+
+    On a boundary of Table 1 within ``tol`` (the one `classify` uses) R takes the boundary's
+    value: +inf straight forward (II), -inf straight backward (VIII), 0 a self-spin (IV, VI),
+    nan a halt (V); elsewhere the closed form. So a type and its radius never disagree, as
+    (1, 1 + 1e-10) would, typed straight with R = 3.6e10 m.
+    """
+    kind = classify(v_left, v_right, tol=tol)
+    if kind is MotionType.II:
+        return math.inf
+    if kind is MotionType.VIII:
+        return -math.inf
+    if kind in (MotionType.IV, MotionType.VI):
+        return 0.0
+    if kind is MotionType.V:
+        return math.nan
+    from twowheel_mj import kinematics
+
+    return float(kinematics.turning_radius(v_left, v_right, half_width))

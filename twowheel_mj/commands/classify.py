@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from twowheel_mj import kinematics
-from twowheel_mj.motion import DEFAULT_TOL, classify
+from twowheel_mj.motion import DEFAULT_TOL, classified_radius, classify
 from twowheel_mj.segments import PAPER_HALF_WIDTH
 
 
@@ -33,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     motion = classify(args.v_left, args.v_right, tol=args.tol)
-    radius = kinematics.turning_radius(args.v_left, args.v_right, args.half_width)
+    radius = classified_radius(args.v_left, args.v_right, args.half_width, tol=args.tol)
     rate = kinematics.yaw_rate(args.v_left, args.v_right, args.half_width)
     speed = kinematics.center_speed(args.v_left, args.v_right)
     print(f"Type {motion.roman}: {motion.description}")
