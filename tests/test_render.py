@@ -111,6 +111,10 @@ def test_video_reads_back_with_the_expected_frame_count(gl, vehicle, drive, tmp_
     )
     frames, _ = imageio_ffmpeg.count_frames_and_secs(str(info.path))
     assert info.frames == expected == frames == 5
+    # read back as a notebook user would (mediapy.read_video cannot with ffmpeg >= 7)
+    video = render.read_video(info.path)
+    assert video.shape == (5, SMALL.height, SMALL.width, 3) and video.dtype == np.uint8
+    assert video.std() > 10  # frames, not a blank
     gif = render.render_video(trajectory, tmp_path / "turn.gif", vehicle=vehicle, options=SMALL)
     assert gif.path.stat().st_size > 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["turn.gif", "turn.mp4"]

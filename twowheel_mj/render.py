@@ -53,6 +53,7 @@ __all__ = [
     "check_frame_size",
     "gl_backend",
     "open_renderer",
+    "read_video",
     "render_video",
     "check_video_path",
 ]
@@ -675,3 +676,25 @@ def _progress_printer(name: str) -> Callable[[int, int, float], None]:
             )
 
     return report
+
+
+def read_video(path: str | Path) -> np.ndarray:
+    """The frames of an mp4 this module wrote, as uint8 RGB, shape (frames, height, width, 3).
+
+    ``mediapy.read_video`` cannot read them with the ffmpeg that imageio-ffmpeg bundles:
+    mediapy 1.2.7 passes ``-vsync``, which ffmpeg 7 removed ("Unrecognized option 'vsync'").
+    This reads through imageio-ffmpeg's own frame reader, with the same binary.
+
+    Raises:
+      ValueError: the file does not exist (names it).
+    """
+    import imageio_ffmpeg
+
+    file = Path(path)
+    if not file.is_file():
+        raise ValueError(f"video file {str(file)!r} does not exist")
+    reader = imageio_ffmpeg.read_frames(str(file), pix_fmt="rgb24")
+    meta = next(reader)  # the first item is the metadata
+    width, height = meta["size"]
+    frames = [np.frombuffer(frame, dtype=np.uint8).reshape(height, width, 3) for frame in reader]
+    return np.stack(frames) if frames else np.zeros((0, height, width, 3), dtype=np.uint8)
