@@ -186,3 +186,22 @@ def test_bad_files(tmp_path):
     broken.write_text("{ not json")
     with pytest.raises(ValueError, match="is not valid JSON"):
         load_program(broken)
+
+
+def test_segment_constructors_take_degrees_as_json_does():
+    # JSON programs say angle_deg; the constructors take it too, or angle in rad: exactly one.
+    L = 1.8
+    assert Segment.arc(-5.4, angle_deg=180, speed=1.5, half_width=L) == Segment.arc(
+        -5.4, math.pi, speed=1.5, half_width=L
+    )
+    assert Segment.spin(angle_deg=-90, half_width=L) == Segment.spin(-math.pi / 2, half_width=L)
+    assert Segment.pivot(angle_deg=45, about="left", half_width=L) == Segment.pivot(
+        math.pi / 4, about="left", half_width=L
+    )
+    assert Segment.turn(2, 1, angle_deg=90, half_width=L) == Segment.turn(
+        2, 1, math.pi / 2, half_width=L
+    )
+    with pytest.raises(ValueError, match="angle .rad. or angle_deg .deg., exactly one"):
+        Segment.spin(1.0, angle_deg=57.3, half_width=L)
+    with pytest.raises(ValueError, match="exactly one"):
+        Segment.arc(5.0, speed=1.0, half_width=L)

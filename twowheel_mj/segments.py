@@ -87,8 +87,9 @@ class Segment:
     def arc(
         cls,
         radius: float,
-        angle: float,
+        angle: float | None = None,
         *,
+        angle_deg: float | None = None,
         speed: float,
         half_width: float,
         label: str = "",
@@ -96,10 +97,11 @@ class Segment:
         """P follows a circle of signed ``radius`` (m, > 0 centre left) through ``angle`` rad.
 
         ``speed`` is V_P (m/s; < 0 reverses). By eq. (15) omega = V_P / R, and Lemma 1 gives
-        V_R = omega (R + L), V_L = omega (R - L). ``angle`` is the swept angle (> 0).
+        V_R = omega (R + L), V_L = omega (R - L). ``angle`` is the swept angle (rad, > 0), or
+        ``angle_deg`` in degrees, as in a JSON program.
         """
         radius = _nonzero("radius", radius, "m")
-        angle = finite_number("angle", angle, "rad", minimum=0.0)
+        angle = finite_number("angle", _radians(angle, angle_deg), "rad", minimum=0.0)
         speed = _nonzero("speed", speed, "m/s")
         rate = speed / radius
         v_left, v_right = kinematics.wheel_speeds(radius, rate, half_width)
@@ -107,15 +109,23 @@ class Segment:
 
     @classmethod
     def turn(
-        cls, v_left: float, v_right: float, angle: float, *, half_width: float, label: str = ""
+        cls,
+        v_left: float,
+        v_right: float,
+        angle: float | None = None,
+        *,
+        angle_deg: float | None = None,
+        half_width: float,
+        label: str = "",
     ) -> Segment:
-        """Given wheel speeds held until the heading has swept ``angle`` rad (> 0).
+        """Given wheel speeds held until the heading has swept ``angle`` rad (> 0), or
+        ``angle_deg`` degrees.
 
         The paper's phrasing, e.g. Example 1 (ii): "V_L = 2, V_R = 1: turns right pi radians".
         """
         v_left = finite_number("v_left", v_left, "m/s")
         v_right = finite_number("v_right", v_right, "m/s")
-        angle = finite_number("angle", angle, "rad", minimum=0.0)
+        angle = finite_number("angle", _radians(angle, angle_deg), "rad", minimum=0.0)
         rate = float(kinematics.yaw_rate(v_left, v_right, half_width))
         if rate == 0.0:
             raise ValueError(
@@ -125,13 +135,20 @@ class Segment:
 
     @classmethod
     def spin(
-        cls, angle: float, *, wheel_speed: float = 1.0, half_width: float, label: str = ""
+        cls,
+        angle: float | None = None,
+        *,
+        angle_deg: float | None = None,
+        wheel_speed: float = 1.0,
+        half_width: float,
+        label: str = "",
     ) -> Segment:
         """Self-spin about P (type IV for angle > 0 CCW, VI for angle < 0): V_R = -V_L.
 
-        Each wheel runs at ``wheel_speed`` m/s (> 0), so |omega| = wheel_speed / L.
+        Each wheel runs at ``wheel_speed`` m/s (> 0), so |omega| = wheel_speed / L. ``angle``
+        in rad, or ``angle_deg`` in degrees.
         """
-        angle = finite_number("angle", angle, "rad")
+        angle = finite_number("angle", _radians(angle, angle_deg), "rad")
         wheel_speed = finite_number("wheel_speed", wheel_speed, "m/s", minimum=0.0, strict=True)
         length = _half_width(half_width)
         v_right = math.copysign(wheel_speed, angle)
@@ -140,8 +157,9 @@ class Segment:
     @classmethod
     def pivot(
         cls,
-        angle: float,
+        angle: float | None = None,
         *,
+        angle_deg: float | None = None,
         about: str,
         wheel_speed: float = 1.0,
         half_width: float,
@@ -150,10 +168,11 @@ class Segment:
         """Turn about one stopped wheel (``about`` = 'left' or 'right'): |R| = L, not a spin.
 
         The moving wheel runs at ``wheel_speed`` m/s (> 0), so |omega| = wheel_speed / 2L;
-        ``angle`` is the signed heading change (rad, CCW > 0). About the left wheel a CCW pivot
-        drives forward (type I), about the right wheel it reverses (type IX).
+        ``angle`` is the signed heading change (rad, CCW > 0; or ``angle_deg`` in degrees). About
+        the left wheel a CCW pivot drives forward (type I), about the right wheel it reverses
+        (type IX).
         """
-        angle = finite_number("angle", angle, "rad")
+        angle = finite_number("angle", _radians(angle, angle_deg), "rad")
         wheel_speed = finite_number("wheel_speed", wheel_speed, "m/s", minimum=0.0, strict=True)
         length = _half_width(half_width)
         duration = abs(angle) * 2.0 * length / wheel_speed
@@ -168,6 +187,18 @@ class Segment:
     def halt(cls, duration: float, *, label: str = "") -> Segment:
         """Type V: both wheels stopped for ``duration`` s."""
         return cls(0.0, 0.0, duration, label)
+
+
+def _radians(angle: float | None, angle_deg: float | None) -> float:
+    """The angle in rad from exactly one of ``angle`` (rad) and ``angle_deg`` (deg)."""
+    if (angle is None) == (angle_deg is None):
+        raise ValueError(
+            f"give the angle as angle (rad) or angle_deg (deg), exactly one; got angle={angle!r}, "
+            f"angle_deg={angle_deg!r}"
+        )
+    if angle is not None:
+        return angle
+    return math.radians(finite_number("angle_deg", angle_deg, "deg"))
 
 
 def _nonzero(name: str, value: float, unit: str) -> float:
