@@ -209,3 +209,15 @@ def test_save_into_a_missing_folder_is_a_one_line_error(tmp_path):
     figure = plots.motion_type_map(caption="x")
     with pytest.raises(ValueError, match="does not exist"):
         plots.save(figure, tmp_path / "nowhere" / "x.png")
+
+
+def test_xy_panels_show_the_direction_and_each_reference_in_its_lines_style(runs):
+    # The paper is about clockwise against counter-clockwise: every moving path gets an arrow
+    # along its reference, and P's, the left and the right wheel's references keep the styles
+    # of their physics lines (solid, dashed, dash-dot) so the three can be told apart.
+    figure = plots.wheel_trajectories(runs, caption="test")
+    for ax in figure.axes:
+        arrows = [a for a in ax.texts if getattr(a, "arrow_patch", None) is not None]
+        assert arrows, ax.get_title()
+        references = [line for line in ax.lines if line.get_linewidth() < 1.0]  # thin: 0.8
+        assert {line.get_linestyle() for line in references} == {"-", "--", "-."}, ax.get_title()

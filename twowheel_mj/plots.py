@@ -47,7 +47,30 @@ STYLES = {"P": "-", "left": "--", "right": "-."}
 """The paper's line styles: P solid, left wheel dashed, right wheel dash-dot (Fig 16)."""
 
 KINEMATIC = {"color": "black", "linestyle": ":", "linewidth": 1.0}
-"""x-y panels: the closed-form kinematics, thin and dotted over the physics."""
+"""x-y panels of P alone: the closed-form kinematics, thin and dotted over the physics."""
+
+REFERENCE = {"color": "black", "linewidth": 0.8, "alpha": 0.55}
+"""x-y panels with the wheels: each reference in its physics line's style, thin and light, so
+P's, the left wheel's and the right wheel's closed forms can be told apart."""
+
+
+def _direction_arrow(ax, points: np.ndarray, color) -> None:
+    """An arrow along ``points`` (m, shape (N, 2)) a third of the way along: which way it runs
+    (the paper is about clockwise against counter-clockwise)."""
+    if len(points) < 3:
+        return
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    along = np.concatenate([[0.0], np.cumsum(steps)])
+    if along[-1] < 1e-3:
+        return  # a spin's P, a pivot's stopped wheel, a halt: no path to point along (1 mm)
+    i = int(np.searchsorted(along, along[-1] / 3))
+    j = min(i + 1, len(points) - 1)
+    while j < len(points) - 1 and np.allclose(points[j], points[i]):
+        j += 1
+    ax.annotate("", xy=points[j], xytext=points[i],
+                arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.2,
+                            "mutation_scale": 12})  # fmt: skip
+
 
 DPI = 100
 
@@ -106,8 +129,9 @@ def _xy_panel(ax, run: CaseRun, *, wheels: bool) -> None:
     for name, planned, measured, color in points:
         if measured is not None:
             ax.plot(measured[:, 0], measured[:, 1], STYLES[name], color=color, linewidth=1.6)
-        ax.plot(planned[:, 0], planned[:, 1], **KINEMATIC)
-    ax.plot(*plan.pose[0, :2], "o", color=P_COLOR, markersize=3)
+        ax.plot(planned[:, 0], planned[:, 1], STYLES[name], **REFERENCE)
+        _direction_arrow(ax, planned, color)
+    ax.plot(*plan.pose[0, :2], "o", color=P_COLOR, markersize=4, label="start")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -122,7 +146,9 @@ def _legend_handles(wheels: bool) -> list[Line2D]:
             Line2D([], [], color=LEFT_COLOR, linestyle="--", label="left wheel (physics)"),
             Line2D([], [], color=RIGHT_COLOR, linestyle="-.", label="right wheel (physics)"),
         ]
-    handles.append(Line2D([], [], label="kinematics, eqs 5-7", **KINEMATIC))
+    handles.append(Line2D([], [], linestyle="-", label="kinematics, eqs 5-7 (thin, light; "
+                          "each in its line's style)", **REFERENCE))  # fmt: skip
+    handles.append(Line2D([], [], marker="o", linestyle="", color=P_COLOR, label="start"))
     return handles
 
 
