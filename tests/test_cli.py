@@ -83,3 +83,16 @@ def test_the_package_exports_what_a_user_reaches_for_without_loading_mujoco():
         "assert 'mujoco' in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+
+
+def test_the_readme_script_runs_and_makes_what_it_says(tmp_path, monkeypatch):
+    # The README's library example, run as a user would paste it (in an empty folder).
+    import pathlib
+    import re
+
+    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"<!-- library-example -->\n```python\n(.*?)```", readme, re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    exec(compile(block, "README.md", "exec"), {})
+    assert (tmp_path / "stadium.png").stat().st_size > 0
+    assert (tmp_path / "stadium.mp4").stat().st_size > 0
