@@ -195,3 +195,18 @@ def test_bad_out_is_one_line_exit_2(tmp_path, capsys, make):
     assert main(["paper", "--quick", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "--out" in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_no_caption_covers_an_axis_label(paper):
+    # The caption sits under the axes: its box overlaps no x label, tick label or title of any
+    # axes (a fixed 6% reserve lets a three-line caption run over Fig. 2's "x (m)").
+    for name, figure in paper["figures"].items():
+        figure.canvas.draw()
+        renderer = figure.canvas.get_renderer()
+        caption = figure.texts[-1].get_window_extent(renderer)
+        for ax in figure.axes:
+            labels = [ax.xaxis.label, ax.title, *ax.get_xticklabels()]
+            for label in labels:
+                if label.get_text() and label.get_visible():
+                    box = label.get_window_extent(renderer)
+                    assert not caption.overlaps(box), (name, label.get_text())

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import io
 import math
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -81,10 +82,21 @@ def _figure(width: float, height: float) -> Figure:
     return figure
 
 
+CAPTION_POINTS = 8
+"""Caption font size (pt)."""
+
+
 def _caption(figure: Figure, text: str) -> Figure:
+    """Write ``text`` under the axes, wrapped to the figure's width, and keep the axes (and
+    their x labels) above it: the layout reserves the caption's own height."""
     figure.caption = text  # type: ignore[attr-defined]
-    figure.get_layout_engine().set(rect=(0, 0.06, 1, 0.94))
-    figure.text(0.5, 0.005, text, ha="center", va="bottom", fontsize=8, wrap=True)
+    width_in, height_in = figure.get_size_inches()
+    # ~0.5 em per character on average: the conservative count of characters a line holds
+    per_line = max(20, int(width_in * 72 / (0.55 * CAPTION_POINTS)))
+    lines = textwrap.wrap(text, per_line) or [""]
+    reserved = (len(lines) * 1.25 * CAPTION_POINTS + 6) / (height_in * 72)  # line height 1.25 em
+    figure.get_layout_engine().set(rect=(0, reserved, 1, 1 - reserved))  # (x, y, w, h)
+    figure.text(0.5, 0.005, "\n".join(lines), ha="center", va="bottom", fontsize=CAPTION_POINTS)
     return figure
 
 
