@@ -183,4 +183,6 @@ def test_a_ramped_duration_segment_lasts_its_command_time(vehicle) -> None:
     # 2 m to the servo lag and contact compliance: measured 2.003 m (1.632 m when it ended on
     # wall time, still moving); 1 cm is the closed-loop bound
     assert run.trajectory.x[end] == pytest.approx(2.0, abs=0.01)
-    assert np.all(np.abs(run.trajectory.ctrl[end]) < 0.05)  # at rest, up to the last step's
+    # at rest: its last command is the ramp's floor step, 0.011 rad/s measured against 2.86 at
+    # speed (1.75% of full speed is the bound; ending on wall time left 0.24 rad/s)
+    assert np.all(np.abs(run.trajectory.ctrl[end]) < 0.05)

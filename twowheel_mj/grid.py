@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from twowheel_mj import kinematics
-from twowheel_mj._validate import finite_number
+from twowheel_mj.inputs import finite_number
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.vehicle import VehicleParams
 

@@ -55,7 +55,7 @@ import math
 import numpy as np
 
 from twowheel_mj import kinematics
-from twowheel_mj._validate import finite_number
+from twowheel_mj.inputs import choice, finite_number
 from twowheel_mj.segments import Program
 
 __all__ = [
@@ -227,12 +227,6 @@ def _quadrature(pose, a, b, width: float, dt: float, half_width: float) -> np.nd
                      heading(dt)])  # fmt: skip
 
 
-def _choice(name: str, value: str, options: tuple[str, ...]) -> str:
-    if value not in options:
-        raise ValueError(f"{name} must be one of {', '.join(options)}, got {value!r}")
-    return value
-
-
 def profile_program(
     program: Program,
     *,
@@ -259,10 +253,10 @@ def profile_program(
       ValueError: an unknown option, a missing or bad ``max_accel``, or a segment too short for
         the transition asked (named, with what to change).
     """
-    _choice("profile", profile, PROFILES)
-    _choice("transition", transition, TRANSITIONS)
-    _choice("start", start, STARTS)
-    _choice("end", end, STARTS)
+    choice("profile", profile, PROFILES)
+    choice("transition", transition, TRANSITIONS)
+    choice("start", start, STARTS)
+    choice("end", end, STARTS)
     if not isinstance(program, Program):
         raise ValueError(f"program must be a Program, got {type(program).__name__}")
     speeds = np.array([(s.v_left, s.v_right) for s in program.segments], dtype=float)

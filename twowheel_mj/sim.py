@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from twowheel_mj.inputs import integer
-from twowheel_mj.profiles import CommandProfile, profile_program
+from twowheel_mj.profiles import profile_program
 from twowheel_mj.segments import Program
 from twowheel_mj.stepping import (
     MAX_WHEEL_LIFT,
@@ -107,7 +107,6 @@ class RunPlan:
       segment: program segment of each piece, shape (K,) int.
       pose0: initial pose of P (x m, y m, theta rad).
       n_segments: segments of the program.
-      profile: the `CommandProfile` the commands sample (None for the plain step schedule).
       initial_speeds: (V_L, V_R) (m/s) the vehicle moves at when the run starts: (0, 0) at
         rest, the first segment's at speed.
       accels: the commands' planned rate of change per piece (rad/s^2), shape (K, 2), for the
@@ -119,7 +118,6 @@ class RunPlan:
     segment: np.ndarray
     pose0: tuple[float, float, float]
     n_segments: int
-    profile: CommandProfile | None = None
     initial_speeds: tuple[float, float] = (0.0, 0.0)
     accels: np.ndarray | None = None
 
@@ -206,9 +204,7 @@ def plan_run(
         starts, speeds, segment = command.schedule(timestep)
         commands = speeds / radius
         accels = command.slope_at((starts[:-1] + 0.5) * timestep) / radius
-    return RunPlan(
-        starts, commands, segment, program.pose0, n, command, command.initial_speeds, accels
-    )
+    return RunPlan(starts, commands, segment, program.pose0, n, command.initial_speeds, accels)
 
 
 def settled_data(vehicle: Vehicle, pose0: tuple[float, float, float]) -> mujoco.MjData:

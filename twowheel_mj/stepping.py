@@ -31,6 +31,7 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from twowheel_mj import kinematics
+from twowheel_mj.inputs import finite_number
 from twowheel_mj.trajectory import Trajectory
 from twowheel_mj.vehicle import Vehicle, place, upright_of, yaw_of
 
@@ -202,7 +203,6 @@ class ControllerSource:
         self._next: tuple[float, float] | None = None
         self._segment = 0
         self.done = False
-        self._started = False
 
     def _reading(self, sensordata: np.ndarray):
         p = sensordata[self._pos]
@@ -259,14 +259,8 @@ class _LiftCheck:
     """Flips and lifted wheels in blocks of sensordata rows."""
 
     def __init__(self, vehicle: Vehicle, max_wheel_lift: float | None):
-        if max_wheel_lift is not None and not (
-            isinstance(max_wheel_lift, int | float)
-            and not isinstance(max_wheel_lift, bool)
-            and max_wheel_lift > 0
-        ):
-            raise ValueError(
-                f"max_wheel_lift must be a number > 0 m or None, got {max_wheel_lift!r}"
-            )
+        if max_wheel_lift is not None:
+            finite_number("max_wheel_lift", max_wheel_lift, "m (or None)", minimum=0, strict=True)
         slices = vehicle.sensor_slices()
         self.quat = slices["axle_quat"]
         self.linvel = slices["axle_linvel"]
