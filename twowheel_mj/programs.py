@@ -14,13 +14,16 @@ File format (``models/programs/*.json``)::
         {"kind": "turn", "v_left": 2.0, "v_right": 1.0, "angle_deg": 180},
         {"kind": "spin", "angle_deg": -135, "wheel_speed": 1.0},
         {"kind": "pivot", "about": "left", "angle_deg": 90, "wheel_speed": 1.0},
-        {"kind": "halt", "duration": 2.0}
+        {"kind": "halt", "duration": 2.0},
+        {"kind": "twist", "v": 1.0, "omega": 0.5, "duration": 3.0}
       ]
     }
 
-Each segment takes ``label`` (text) too. Angles are given as ``angle`` (rad) or ``angle_deg``
-(degrees), exactly one; spin and pivot angles are signed (CCW > 0), arc and turn angles are the
-swept angle (> 0). Every error names the offending entry, e.g. ``segments[2].radius``.
+A ``twist`` is a ROS-style ``cmd_vel``: P's speed ``v`` (m/s) and yaw rate ``omega`` (rad/s),
+turned into wheel speeds with the program's L. Each segment takes ``label`` (text) too. Angles
+are given as ``angle`` (rad) or ``angle_deg`` (degrees), exactly one; spin and pivot angles are
+signed (CCW > 0), arc and turn angles are the swept angle (> 0). Every error names the offending
+entry, e.g. ``segments[2].radius``.
 """
 
 from __future__ import annotations
@@ -69,6 +72,7 @@ _KINDS: dict[str, tuple[tuple[str, ...], tuple[str, ...], bool]] = {
     "spin": ((), ("wheel_speed",), True),
     "pivot": (("about",), ("wheel_speed",), True),
     "halt": (("duration",), (), False),
+    "twist": (("v", "omega", "duration"), (), False),
 }
 _TOP_FIELDS = {"name", "description", "half_width", "pose0", "segments"}
 
@@ -105,7 +109,7 @@ def _segment(entry: Any, index: int, half_width: float) -> Segment:
     kwargs["label"] = entry.get("label", "")
     if takes_angle:
         kwargs["angle"] = _angle(entry, where)
-    if kind in ("arc", "turn", "spin", "pivot"):
+    if kind in ("arc", "turn", "spin", "pivot", "twist"):
         kwargs["half_width"] = half_width
     constructors: dict[str, Callable[..., Segment]] = {
         "speeds": Segment,
@@ -115,6 +119,7 @@ def _segment(entry: Any, index: int, half_width: float) -> Segment:
         "spin": Segment.spin,
         "pivot": Segment.pivot,
         "halt": Segment.halt,
+        "twist": Segment.twist,
     }
     try:
         return constructors[kind](**kwargs)

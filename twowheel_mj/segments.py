@@ -20,7 +20,7 @@ from twowheel_mj import kinematics
 from twowheel_mj.inputs import finite_number
 from twowheel_mj.motion import MotionType, classify
 
-__all__ = ["KinematicTrajectory", "Program", "Segment"]
+__all__ = ["KinematicTrajectory", "Planner", "Program", "Segment"]
 
 PAPER_HALF_WIDTH = 1.8
 """L used by every simulation of the paper (Section IV.A), m."""
@@ -187,6 +187,78 @@ class Segment:
     def halt(cls, duration: float, *, label: str = "") -> Segment:
         """Type V: both wheels stopped for ``duration`` s."""
         return cls(0.0, 0.0, duration, label)
+
+    @classmethod
+    def twist(
+        cls, v: float, omega: float, duration: float, *, half_width: float, label: str = ""
+    ) -> Segment:
+        """A body twist held for ``duration`` s, as a ROS ``cmd_vel`` (linear.x, angular.z):
+        P moves at ``v`` m/s and yaws at ``omega`` rad/s (CCW > 0).
+
+        Eqs. (5)-(7) inverted: V_L = v - omega L, V_R = v + omega L, so the segment's radius is
+        R = v / omega (eq. 15) and its type that of those wheel speeds (Table 1).
+        """
+        v = finite_number("v", v, "m/s")
+        omega = finite_number("omega", omega, "rad/s")
+        v_left, v_right = kinematics.from_twist(v, omega, _half_width(half_width))
+        return cls(float(v_left), float(v_right), duration, label)
+
+
+class Planner:
+    """`Segment` constructors bound to one vehicle's L, so no call repeats ``half_width``.
+
+    The vehicle owns L: take the planner from it (``VehicleParams.planner()``, or
+    ``Planner(vehicle.geometry.half_width)``), build segments, then `program` them::
+
+        plan = VehicleParams.indoor().planner()
+        program = plan.program([plan.straight(2.0, speed=0.5), plan.arc(0.5, angle_deg=180,
+                                speed=0.3), plan.spin(angle_deg=90, wheel_speed=0.2)])
+
+    Args:
+      half_width: L (m), > 0.
+    """
+
+    def __init__(self, half_width: float):
+        self.half_width = _half_width(half_width)
+
+    def __repr__(self) -> str:
+        return f"Planner(half_width={self.half_width!r})"
+
+    def speeds(self, v_left: float, v_right: float, duration: float, *, label: str = ""):
+        """`Segment` (V_L, V_R) m/s held for ``duration`` s."""
+        return Segment(v_left, v_right, duration, label)
+
+    def straight(self, distance: float, *, speed: float = 1.0, label: str = "") -> Segment:
+        """`Segment.straight`."""
+        return Segment.straight(distance, speed=speed, label=label)
+
+    def halt(self, duration: float, *, label: str = "") -> Segment:
+        """`Segment.halt`."""
+        return Segment.halt(duration, label=label)
+
+    def arc(self, radius: float, angle: float | None = None, **kwargs) -> Segment:
+        """`Segment.arc` for this L."""
+        return Segment.arc(radius, angle, half_width=self.half_width, **kwargs)
+
+    def turn(self, v_left: float, v_right: float, angle: float | None = None, **kwargs):
+        """`Segment.turn` for this L."""
+        return Segment.turn(v_left, v_right, angle, half_width=self.half_width, **kwargs)
+
+    def spin(self, angle: float | None = None, **kwargs) -> Segment:
+        """`Segment.spin` for this L."""
+        return Segment.spin(angle, half_width=self.half_width, **kwargs)
+
+    def pivot(self, angle: float | None = None, **kwargs) -> Segment:
+        """`Segment.pivot` for this L."""
+        return Segment.pivot(angle, half_width=self.half_width, **kwargs)
+
+    def twist(self, v: float, omega: float, duration: float, *, label: str = "") -> Segment:
+        """`Segment.twist` for this L."""
+        return Segment.twist(v, omega, duration, half_width=self.half_width, label=label)
+
+    def program(self, segments, *, pose0=(0.0, 0.0, 0.0), name: str = "", description=""):
+        """A `Program` of ``segments`` planned for this L."""
+        return Program(tuple(segments), self.half_width, pose0, name, description)
 
 
 def _radians(angle: float | None, angle_deg: float | None) -> float:

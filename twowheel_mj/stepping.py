@@ -21,6 +21,7 @@ A command source sees the same rows: a one-step (2 ms by default) sensor latency
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import math
 from collections.abc import Callable, Sequence
@@ -44,6 +45,7 @@ __all__ = [
     "CommandSource",
     "Controller",
     "ControllerSource",
+    "Loop",
     "Recording",
     "Schedule",
     "ServoFeedforward",
@@ -278,9 +280,22 @@ class _LiftCheck:
         # Static roll over the outer wheel: the inner wheel unloads at a = g (1 - f_c) L / h.
         self.tip_limit = g.gravity * (1.0 - g.caster_share) * g.half_width / g.com_height
 
+    def _fine(self, row: np.ndarray) -> bool:
+        """True when one sensordata row is upright with both wheels down (plain floats)."""
+        q = self.quat.start
+        if not 1.0 - 2.0 * (row[q + 1] ** 2 + row[q + 2] ** 2) >= MIN_UPRIGHT:
+            return False
+        if self.max_wheel_lift is None:
+            return True
+        left, right = self.lift_index
+        limit, rest = self.max_wheel_lift, self.rest_height
+        return bool(row[left] - rest[0] <= limit and row[right] - rest[1] <= limit)
+
     def first_fault(self, rows: np.ndarray, ctrl: np.ndarray) -> tuple[int, str] | None:
         """(row index, message) of the first flipped or lifted row among ``rows`` (k, nsd),
         ``ctrl`` the wheel-speed commands in effect (k, 2) (rad/s)."""
+        if len(rows) == 1 and self._fine(rows[0]):  # a stepper checks every period: keep it cheap
+            return None
         flipped = upright_of(rows[:, self.quat]) < MIN_UPRIGHT
         lifted = np.zeros(len(rows), dtype=bool)
         if self.max_wheel_lift is not None:
@@ -641,6 +656,100 @@ class _Rows:
         return self.data[: self.n].copy()
 
 
+class Loop:
+    """The loop's state for one engine: the commands sent, the samples taken, the fault checks.
+
+    `run` drives it from a `CommandSource`; `twowheel_mj.stepper.Stepper` drives it one control
+    period per call. Both send commands with `send`, step with `advance` (a sample after every
+    ``record_every``-th step) and take the extra samples a segment end asks for with `sample`,
+    so a user's commands meet the same servo model, recording and fault checks as a program's.
+
+    Args:
+      engine: a settled `SingleEngine` or `BatchEngine`.
+      record_every: sample period (physics steps, >= 1).
+    """
+
+    def __init__(self, engine, *, record_every: int):
+        self.engine = engine
+        self.record_every = record_every
+        self.dt = float(engine.model.opt.timestep)
+        self.rows = _Rows(engine.sensordata)
+        self.steps = [0]
+        self.step = 0
+        self.change_steps: list[int] = []
+        self.change_ctrl: list[np.ndarray] = []
+        self.change_segment: list[int] = []
+        self._unchecked = 0
+
+    def send(self, ctrl: np.ndarray, accel: np.ndarray | None, segment: int) -> None:
+        """Command ``ctrl`` (rad/s) changing at ``accel`` (rad/s^2, or None) from this step on."""
+        self.engine.set_ctrl(ctrl, accel)
+        self.change_steps.append(self.step)
+        self.change_ctrl.append(ctrl)
+        self.change_segment.append(segment)
+
+    def advance(self, nstep: int) -> bool:
+        """Step ``nstep`` steps with the command sent last (fewer if the engine stops); True when
+        the last step taken was sampled (a multiple of ``record_every``)."""
+        engine, every, sampled = self.engine, self.record_every, False
+        while nstep and engine.active:
+            n = every - self.step % every
+            if nstep < n:
+                n = nstep
+            engine.step(n)
+            self.step += n
+            nstep -= n
+            sampled = self.step % every == 0
+            if sampled:
+                self.sample()
+        return sampled
+
+    def sample(self) -> None:
+        """Record the sensors now; check the unchecked samples once a block is full."""
+        rows = self.rows
+        if rows.n == len(rows.data):
+            rows.grow()
+        rows.data[rows.n] = self.engine.sensordata
+        rows.n += 1
+        self.steps.append(self.step)
+        self._unchecked += 1
+        if self._unchecked >= self.engine.check_every:
+            self.check()
+
+    def check(self) -> None:
+        """Check the samples not yet checked (a `SingleEngine` raises on a fault)."""
+        count, self._unchecked = self._unchecked, 0
+        if not count:
+            return
+        engine, rows, changes = self.engine, self.rows, self.change_steps
+        # The state a sample holds is one step old: its command is the last sent before that.
+        before = [max(step - 1, 0) for step in self.steps[-count:]]
+        piece = [bisect.bisect_right(changes, step) - 1 for step in before]
+        times = np.array(before, dtype=float) * self.dt
+        # Only a single run judges a lift by its command; a batch checks flips every sample.
+        ctrl = None
+        if engine.judges_lift:
+            ctrl = np.array([self.change_ctrl[k] for k in piece], dtype=float)
+        segments = np.array([self.change_segment[k] for k in piece])
+        engine.check(rows.since(rows.n - count), times, segments, ctrl)
+
+    def recording(self) -> Recording:
+        """What was recorded so far."""
+        sample_steps = np.array(self.steps, dtype=np.int64)
+        # The command (and segment) in effect up to a sample is the last one set before its step.
+        piece = _piece_of(self.change_steps, sample_steps)
+        commands = np.array(self.change_ctrl, dtype=float)
+        return Recording(
+            steps=sample_steps,
+            sensors=self.rows.array(),
+            ctrl=commands[piece],
+            segment=np.array(self.change_segment, dtype=np.int64)[piece],
+            timestep=self.dt,
+            command_steps=np.array(self.change_steps, dtype=np.int64),
+            commands=commands,
+        )
+
+
 def run(engine, source: CommandSource, *, record_every: int) -> Recording:
     """Drive a settled ``engine`` with ``source`` until it is done; sample and check on the way.
 
@@ -653,75 +762,29 @@ def run(engine, source: CommandSource, *, record_every: int) -> Recording:
     Raises:
       SimulationError: from a `SingleEngine` (or the source) on a fault.
     """
-    dt = float(engine.model.opt.timestep)
-    sensordata = engine.sensordata
-    rows = _Rows(sensordata)
-    steps = [0]
-    ctrl, accel, segment, left = source.command()
-    change_steps, change_ctrl, change_segment = [0], [ctrl], [segment]
-    engine.set_ctrl(ctrl, accel)
-    block, unchecked, step, done = engine.check_every, 0, 0, source.done
+    loop = Loop(engine, record_every=record_every)
+    ctrl, accel, segment, hold = source.command()
+    loop.send(ctrl, accel, segment)
+    done = source.done
     while not done and engine.active:
-        n = record_every - step % record_every
-        if left < n:
-            n = left
-        engine.step(n)
-        step += n
-        left -= n
-        sample = step % record_every == 0
-        if left == 0:
-            sample |= source.observe(step, sensordata)
-            done = source.done
-            if not done:
-                ctrl, accel, segment, left = source.command()
-                engine.set_ctrl(ctrl, accel)
-                change_steps.append(step)
-                change_ctrl.append(ctrl)
-                change_segment.append(segment)
-        if sample or done:
-            if rows.n == len(rows.data):
-                rows.grow()
-            rows.data[rows.n] = sensordata
-            rows.n += 1
-            steps.append(step)
-            unchecked += 1
-            if unchecked >= block or done:
-                _check(
-                    engine, rows, steps, change_steps, change_segment, change_ctrl, unchecked, dt
-                )
-                unchecked = 0
-    if unchecked:
-        _check(engine, rows, steps, change_steps, change_segment, change_ctrl, unchecked, dt)
-    sample_steps = np.array(steps, dtype=np.int64)
-    # The command (and segment) in effect up to a sample is the last one set before its step.
-    piece = _piece_of(change_steps, sample_steps)
-    commands = np.array(change_ctrl, dtype=float)
-    return Recording(
-        steps=sample_steps,
-        sensors=rows.array(),
-        ctrl=commands[piece],
-        segment=np.array(change_segment, dtype=np.int64)[piece],
-        timestep=dt,
-        command_steps=np.array(change_steps, dtype=np.int64),
-        commands=commands,
-    )
+        sampled = loop.advance(hold)
+        if not engine.active:
+            break
+        ended = source.observe(loop.step, engine.sensordata)
+        done = source.done
+        if not done:
+            ctrl, accel, segment, hold = source.command()
+            loop.send(ctrl, accel, segment)
+        if (ended or done) and not sampled:
+            loop.sample()
+    loop.check()
+    return loop.recording()
 
 
 def _piece_of(change_steps: list[int], sample_steps: np.ndarray) -> np.ndarray:
     """Index of the command that ran the step before each sample (the first for sample 0)."""
     before = np.maximum(sample_steps - 1, 0)
     return np.searchsorted(np.array(change_steps), before, side="right") - 1
-
-
-def _check(engine, rows: _Rows, steps: list[int], change_steps, change_segment, change_ctrl,
-           count: int, dt: float) -> None:  # fmt: skip
-    """Check the last ``count`` samples."""
-    sample_steps = np.array(steps[-count:], dtype=np.int64)
-    piece = _piece_of(change_steps, sample_steps)
-    times = np.maximum(sample_steps - 1, 0) * dt
-    # Only a single run judges a lift by its command; a batch checks flips every sample.
-    ctrl = np.array([change_ctrl[k] for k in piece], dtype=float) if engine.judges_lift else None
-    engine.check(rows.since(rows.n - count), times, np.array(change_segment)[piece], ctrl)
 
 
 def build_trajectory(

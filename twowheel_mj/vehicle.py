@@ -464,6 +464,77 @@ class VehicleParams:
         return cls(**values)
 
     @classmethod
+    def from_ros(
+        cls,
+        *,
+        wheel_separation: float,
+        wheel_radius: float,
+        wheel_separation_multiplier: float = 1.0,
+        left_wheel_radius_multiplier: float = 1.0,
+        right_wheel_radius_multiplier: float = 1.0,
+        **fields,
+    ) -> VehicleParams:
+        """The vehicle a ROS 2 ``diff_drive_controller`` configuration describes.
+
+        ROS names the FULL track width ``wheel_separation`` (= 2L) and corrects its nominal
+        ``wheel_separation`` and ``wheel_radius`` by multipliers (calibration factors: the real
+        separation is ``wheel_separation * wheel_separation_multiplier``, the real left radius
+        ``wheel_radius * left_wheel_radius_multiplier``). This builds the real vehicle:
+
+        ====================================  ==================================================
+        ROS parameter                         VehicleParams
+        ====================================  ==================================================
+        wheel_separation * separation mult.   2 * half_width
+        wheel_radius * (left + right mult)/2  wheel_radius (the mean real radius)
+        left / right wheel_radius_multiplier  left / right_wheel_radius_scale, over their mean
+        ====================================  ==================================================
+
+        Equal multipliers fold into ``wheel_radius`` (scales 1). Unequal ones build wheels of
+        different sizes while the project's commands use the mean radius, as a controller that
+        was not told about them would (see docs/odometry_calibration.md for estimating them).
+
+        Args:
+          wheel_separation: distance between the wheel centres (m), > 0.
+          wheel_radius: nominal wheel radius (m), > 0.
+          wheel_separation_multiplier, left_wheel_radius_multiplier,
+          right_wheel_radius_multiplier: the ROS correction factors (> 0, default 1).
+          **fields: any other `VehicleParams` field (masses, friction...).
+
+        Raises:
+          ValueError: a parameter that is not a finite number > 0 (named), or a field refused.
+        """
+        separation = positive("wheel_separation", wheel_separation, "m")
+        radius = positive("wheel_radius", wheel_radius, "m")
+        multipliers = [
+            positive(name, value, "(a ratio)")
+            for name, value in (
+                ("wheel_separation_multiplier", wheel_separation_multiplier),
+                ("left_wheel_radius_multiplier", left_wheel_radius_multiplier),
+                ("right_wheel_radius_multiplier", right_wheel_radius_multiplier),
+            )
+        ]
+        for taken in ("half_width", "wheel_radius", "left_wheel_radius_scale",
+                      "right_wheel_radius_scale"):  # fmt: skip
+            if taken in fields:
+                raise ValueError(f"{taken} comes from the ROS parameters; do not give it too")
+        mean = 0.5 * (multipliers[1] + multipliers[2])
+        return cls.from_dict(
+            {
+                **fields,
+                "half_width": 0.5 * separation * multipliers[0],
+                "wheel_radius": radius * mean,
+                "left_wheel_radius_scale": multipliers[1] / mean,
+                "right_wheel_radius_scale": multipliers[2] / mean,
+            }
+        )
+
+    def planner(self):
+        """Segment constructors for this vehicle's L (`twowheel_mj.segments.Planner`)."""
+        from twowheel_mj.segments import Planner
+
+        return Planner(self.half_width)
+
+    @classmethod
     def from_json(cls, path: str) -> VehicleParams:
         """`from_dict` of a JSON file (an object of `VehicleParams` fields).
 
