@@ -24,6 +24,9 @@ from twowheel_mj.segments import KinematicTrajectory, Program, Segment
 
 __version__ = "0.1.0"
 
+if "gymnasium" in __import__("sys").modules:  # register Track-v0 only if it costs no import
+    from twowheel_mj import env as _env  # noqa: F401
+
 _PHYSICS = {  # name -> module, imported on first use (they load mujoco)
     "simulate": "twowheel_mj.sim",
     "SimulationError": "twowheel_mj.stepping",

@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "paper",
     "sweep",
     "calibrate",
+    "view",
 )
 
 

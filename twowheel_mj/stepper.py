@@ -137,7 +137,7 @@ class Stepper:
         self.fault: SimulationError | None = None
         self._pose0 = (0.0, 0.0, 0.0)
         self._heading = 0.0
-        self._initial = np.zeros(2)
+        self._command = (0.0, 0.0)
         self._segment = 0
 
     # Reset ---------------------------------------------------------------------------------
@@ -166,7 +166,7 @@ class Stepper:
         self._engine = engine
         # The first command is the first step's: the motion set here is the state, not a command.
         self._loop = Loop(engine, record_every=self.record_every)
-        self._initial = np.array([v_left, v_right])
+        self._command = (v_left, v_right)
         self._pose0 = pose
         self._heading = pose[2]
         self._segment = 0
@@ -194,6 +194,7 @@ class Stepper:
         command = self._checked_speeds(v_left, v_right, "wheel speed command")
         if segment is not None:
             self._segment = int(segment)
+        self._command = command
         loop.send(np.array(command) / self.wheel_radius, None, self._segment)
         try:
             loop.advance(self.control_steps)
@@ -224,6 +225,12 @@ class Stepper:
         return max(loop.step - 1, 0) * loop.dt
 
     @property
+    def data(self):
+        """The ``mujoco.MjData`` being stepped (to render or inspect; do not step it yourself)."""
+        self._require_reset()
+        return self._engine.data
+
+    @property
     def steps(self) -> int:
         """Physics steps run since the reset."""
         return self._require_reset().step
@@ -242,10 +249,7 @@ class Stepper:
         speed = linvel[0] * math.cos(heading) + linvel[1] * math.sin(heading)
         rest = self._engine._faults.rest_height
         lift_index = self._engine._faults.lift_index
-        if loop.change_ctrl:
-            command = loop.change_ctrl[-1] * self.wheel_radius
-        else:
-            command = self._initial.copy()
+        command = np.array(self._command)
         position, take = data[s["axle_pos"]], self._take
         return Observation(
             time=max(loop.step - 1, 0) * loop.dt,

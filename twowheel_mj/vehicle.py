@@ -472,6 +472,7 @@ class VehicleParams:
         wheel_separation_multiplier: float = 1.0,
         left_wheel_radius_multiplier: float = 1.0,
         right_wheel_radius_multiplier: float = 1.0,
+        base: VehicleParams | None = None,
         **fields,
     ) -> VehicleParams:
         """The vehicle a ROS 2 ``diff_drive_controller`` configuration describes.
@@ -493,12 +494,17 @@ class VehicleParams:
         different sizes while the project's commands use the mean radius, as a controller that
         was not told about them would (see docs/odometry_calibration.md for estimating them).
 
+        ROS describes only the wheels; the body (masses, centre of mass, caster, servo) is
+        ``base``'s, by default the preset of the nearest size: `indoor` (a TurtleBot3) for a
+        separation under 1 m, else `paper`. Give the rest as ``fields``.
+
         Args:
           wheel_separation: distance between the wheel centres (m), > 0.
           wheel_radius: nominal wheel radius (m), > 0.
           wheel_separation_multiplier, left_wheel_radius_multiplier,
           right_wheel_radius_multiplier: the ROS correction factors (> 0, default 1).
-          **fields: any other `VehicleParams` field (masses, friction...).
+          base: the vehicle whose other fields are kept (default: see above).
+          **fields: any other `VehicleParams` field (masses, friction...), over ``base``'s.
 
         Raises:
           ValueError: a parameter that is not a finite number > 0 (named), or a field refused.
@@ -518,8 +524,13 @@ class VehicleParams:
             if taken in fields:
                 raise ValueError(f"{taken} comes from the ROS parameters; do not give it too")
         mean = 0.5 * (multipliers[1] + multipliers[2])
+        if base is None:
+            base = cls.indoor() if separation < 1.0 else cls.paper()
+        elif not isinstance(base, VehicleParams):
+            raise ValueError(f"base must be a VehicleParams, got {type(base).__name__}")
         return cls.from_dict(
             {
+                **{f.name: getattr(base, f.name) for f in dataclasses.fields(base)},
                 **fields,
                 "half_width": 0.5 * separation * multipliers[0],
                 "wheel_radius": radius * mean,

@@ -19,8 +19,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "drive", help="hold (V_L, V_R) in physics; analytic vs measured R, omega, V_P, pose"
     )
-    parser.add_argument("--vl", type=float, required=True, help="left wheel speed V_L (m/s)")
-    parser.add_argument("--vr", type=float, required=True, help="right wheel speed V_R (m/s)")
+    parser.add_argument("--vl", type=float, help="left wheel speed V_L (m/s), with --vr")
+    parser.add_argument("--vr", type=float, help="right wheel speed V_R (m/s), with --vl")
+    parser.add_argument(
+        "--v", type=float, help="or a twist: speed of P (m/s), with --omega (as a ROS cmd_vel)"
+    )
+    parser.add_argument("--omega", type=float, help="yaw rate (rad/s, CCW > 0), with --v")
     parser.add_argument("--duration", type=float, required=True, help="how long (s)")
     parser.add_argument("--heading", type=float, default=0.0, help="initial heading (rad)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -38,10 +42,14 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj.sim import simulate
     from twowheel_mj.vehicle import Vehicle
 
-    kind = classify(args.vl, args.vr)
+    twist = _twist_or_wheels(args)
     vehicle = Vehicle.build(vehicle_params(args))
     check_outputs(args, vehicle)
-    segment = Segment(args.vl, args.vr, args.duration)
+    if twist is None:
+        segment = Segment(args.vl, args.vr, args.duration)
+    else:
+        segment = Segment.twist(*twist, args.duration, half_width=vehicle.geometry.half_width)
+    kind = classify(segment.v_left, segment.v_right)
     if segment.duration <= 0:
         raise ValueError(f"duration must be > 0 s, got {args.duration!r}")
     program = Program(
@@ -50,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     motion = motion_options(args, vehicle)
     # A drive ends while it still holds its speeds (as the paper's runs): nothing brakes.
     trajectory = simulate(program, vehicle=vehicle, end="at-speed", **motion)
-    steady = analysis.steady_state(trajectory, args.vl, args.vr)
+    steady = analysis.steady_state(trajectory, segment.v_left, segment.v_right)
     # The kinematics of the commands sent: with the ramp's command time tau equal to the
     # duration, this is the paper's closed form at t = duration, to within the run's last
     # partial physics step (the run ends on a whole step).
@@ -61,6 +69,8 @@ def run(args: argparse.Namespace) -> int:
     video_from_args(args, trajectory, vehicle=vehicle, program=program)
     result = {
         "motion_type": kind.roman,
+        "v_left": segment.v_left,
+        "v_right": segment.v_right,
         "radius_analytic": steady.radius_analytic,
         "radius_measured": steady.radius_measured,
         "yaw_rate_analytic": steady.yaw_rate_analytic,
@@ -78,6 +88,11 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(dumps(result))
         return 0
+    if twist is not None:
+        print(
+            f"twist v = {twist[0]:g} m/s, omega = {twist[1]:g} rad/s -> V_L = "
+            f"{segment.v_left:g}, V_R = {segment.v_right:g} m/s"
+        )
     print(
         f"Type {kind.roman}: {kind.description}  (L = {vehicle.geometry.half_width:g} m, "
         f"steady window {steady.window[0]:.2f}-{steady.window[1]:.2f} s)"
@@ -103,3 +118,16 @@ def run(args: argparse.Namespace) -> int:
             "(start transient); the measured values are not steady-state: run longer"
         )
     return 0
+
+
+def _twist_or_wheels(args: argparse.Namespace) -> tuple[float, float] | None:
+    """(v, omega) when the drive is given as a twist, None for wheel speeds; exactly one pair."""
+    wheels = (args.vl, args.vr)
+    twist = (args.v, args.omega)
+    if all(x is not None for x in wheels) and all(x is None for x in twist):
+        return None
+    if all(x is not None for x in twist) and all(x is None for x in wheels):
+        return twist
+    raise ValueError(
+        "give the wheel speeds --vl and --vr, or a twist --v and --omega (one pair, both of it)"
+    )

@@ -1,0 +1,129 @@
+"""The Gymnasium environment ``twowheel_mj/Track-v0`` (`twowheel_mj.env`)."""
+
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+from twowheel_mj import env as track  # noqa: E402  (registers the id)
+
+# check_env recommends actions normalised to [-1, 1]; ours are SI units on purpose (the issue's
+# and ROS's convention; gymnasium.wrappers.RescaleAction normalises them). Every other warning
+# is an error.
+NORMALISE_ADVICE = ".*symmetric and normalized space"
+
+
+@pytest.fixture(scope="module")
+def env():
+    environment = gym.make(track.ENV_ID)
+    yield environment
+    environment.close()
+
+
+def test_make_after_import_twowheel_mj():
+    """The README's way, in a fresh interpreter: import gymnasium, then twowheel_mj, then make;
+    and the module:id form that needs no import."""
+    code = (
+        "import gymnasium as gym, twowheel_mj\n"
+        "gym.make('twowheel_mj/Track-v0')\n"
+        "gym.make('twowheel_mj.env:twowheel_mj/Track-v0', action='twist')\n"
+        "print('ok')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "ok"
+
+
+@pytest.mark.parametrize("action", ["wheels", "twist"])
+def test_check_env_passes(action):
+    environment = track.TrackEnv(action=action)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=NORMALISE_ADVICE)
+        check_env(environment, skip_render_check=True)
+
+
+def test_a_thousand_random_steps_without_a_warning(env):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.action_space.seed(3)
+        observation, _ = env.reset(seed=3)
+        ends = 0
+        for _ in range(1000):
+            observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
+            assert env.observation_space.contains(observation)
+            assert np.isfinite(reward) and reward <= 0
+            if terminated or truncated:
+                ends += 1
+                observation, _ = env.reset()
+    # Random wheel speeds wander off the stadium: episodes end on max_error (5 m) and restart.
+    assert ends >= 1
+
+
+def test_feedforward_follows_the_reference():
+    """Sending the reference's own twist (observation entries 5 and 6), the vehicle follows the
+    program within centimetres: the reference is the ramped profile's no-slip kinematics, so
+    what is left is the one-period hold of a ramping command and the servo's lag (measured 2.6 cm
+    at worst over the first 20 s of the stadium and over all of it; bound 5 cm)."""
+    environment = track.TrackEnv(action="twist")
+    observation, _ = environment.reset()
+    worst = 0.0
+    for _ in range(1000):  # 20 s: the first straight and half of the first arc
+        observation, _, terminated, truncated, info = environment.step(observation[5:7].copy())
+        worst = max(worst, info["position_error"])
+        assert not terminated
+    assert worst < 0.05
+    assert 0 < worst  # the physics is not the reference: a zero would mean we compared it to itself
+
+
+def test_rgb_array_has_the_configured_size():
+    environment = gym.make(track.ENV_ID, render_mode="rgb_array", width=96, height=64)
+    environment.reset(seed=0)
+    frame = environment.render()
+    environment.close()
+    assert frame.shape == (64, 96, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5  # a scene, not a blank buffer
+
+
+@pytest.mark.parametrize(
+    "action, match",
+    [
+        (np.array([np.nan, 0.0]), "must be finite"),
+        (np.array([1.0, 2.0, 3.0]), r"shape \(2,\)"),
+        (np.array([100.0, 0.0]), "outside the action space"),
+        ([[1.0, 1.0]], r"shape \(2,\)"),
+    ],
+)
+def test_bad_actions_are_value_errors(env, action, match):
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.step(action)
+
+
+def test_seeded_randomisation():
+    environment = track.TrackEnv(start_noise=(0.5, 0.2), friction_range=(0.3, 1.0))
+    first, info_first = environment.reset(seed=7)
+    again, info_again = environment.reset(seed=7)
+    other, info_other = environment.reset(seed=8)
+    assert np.array_equal(first, again) and info_first["friction"] == info_again["friction"]
+    assert not np.array_equal(first, other)
+    assert 0.3 <= info_other["friction"] <= 1.0
+    assert 0 < info_first["position_error"] <= 0.5 * np.sqrt(2)
+    plain = track.TrackEnv()
+    assert np.array_equal(plain.reset(seed=1)[0], plain.reset(seed=2)[0])  # off by default
+
+
+def test_bad_options_name_themselves():
+    with pytest.raises(ValueError, match="action must be one of"):
+        track.TrackEnv(action="torque")
+    with pytest.raises(ValueError, match="vehicle must be a preset"):
+        track.TrackEnv(vehicle="tank")
+    with pytest.raises(ValueError, match=r"start_noise\[0\]"):
+        track.TrackEnv(start_noise=(-1.0, 0.0))
+    with pytest.raises(ValueError, match="render_mode"):
+        track.TrackEnv(render_mode="human")

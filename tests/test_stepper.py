@@ -1,0 +1,207 @@
+"""The step API (`twowheel_mj.stepper`), twists, ROS parameters and the L-bound planner.
+
+The stepper is the same core as `simulate`: a command sequence held for a program's segment
+durations must give that program's trajectory bit for bit, and a twist must equal its
+wheel-speed twin. Physics is judged against the closed form (R = v / omega, eq. 15).
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from twowheel_mj import kinematics
+from twowheel_mj.cli import main
+from twowheel_mj.programs import program_from_dict
+from twowheel_mj.segments import Planner, Program, Segment
+from twowheel_mj.sim import simulate
+from twowheel_mj.stepper import Stepper
+from twowheel_mj.vehicle import Vehicle, VehicleParams
+
+L = 1.8
+SEGMENTS = (Segment(1.0, 1.5, 2.0), Segment(2.0, 1.0, 1.0), Segment(-1.0, 1.0, 0.6))
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return Vehicle.build(VehicleParams.paper())
+
+
+def _stepped(vehicle, segments, *, start_speeds=(0.0, 0.0), record_every=5):
+    stepper = Stepper(vehicle=vehicle, control_period=0.02, record_every=record_every)
+    stepper.reset((0.0, 0.0, 0.0), speeds=start_speeds)
+    for k, segment in enumerate(segments):
+        for _ in range(round(segment.duration / 0.02)):
+            stepper.step(segment.v_left, segment.v_right, segment=k)
+    return stepper
+
+
+@pytest.mark.parametrize("start", ["rest", "at-speed"])
+def test_stepped_commands_equal_the_program_bit_for_bit(vehicle, start):
+    """The same commands through the step API and through `simulate` (step profile): every
+    recorded array is identical, so the two paths share the servo model, settling and loop."""
+    program = Program(SEGMENTS, half_width=L)
+    expected = simulate(program, vehicle=vehicle, profile="step", start=start, end="at-speed")
+    first = (SEGMENTS[0].v_left, SEGMENTS[0].v_right) if start == "at-speed" else (0.0, 0.0)
+    got = _stepped(vehicle, SEGMENTS, start_speeds=first).trajectory()
+    for name in ("t", "pose", "segment", "wheel_angle", "wheel_speed", "normal_force", "ctrl"):
+        assert np.array_equal(getattr(got, name), getattr(expected, name)), name
+    # The reference composes 180 pieces instead of 3: equal to rounding (1e-12 m on 10 m).
+    np.testing.assert_allclose(got.reference, expected.reference, rtol=0, atol=1e-9)
+
+
+def test_observation_is_the_recorded_state(vehicle):
+    stepper = _stepped(vehicle, SEGMENTS[:1])
+    obs = stepper.observation()
+    trajectory = stepper.trajectory()
+    assert obs.time == trajectory.t[-1] == pytest.approx(2.0 - 0.002)  # one step late
+    assert np.array_equal(obs.pose, trajectory.pose[-1])
+    assert np.array_equal(obs.wheel_angle, trajectory.wheel_angle[-1])
+    assert np.array_equal(obs.normal_force, trajectory.normal_force[-1])
+    assert np.array_equal(obs.command, [1.0, 1.5])
+    assert obs.twist[0] == pytest.approx(trajectory.v_forward[-1])
+    # The wheels carry the weight the caster does not: all three forces positive, summing to mg.
+    weight = vehicle.geometry.total_mass * 9.81
+    assert np.all(obs.normal_force > 0)
+    assert obs.normal_force.sum() == pytest.approx(weight, rel=0.02)  # 2%: the turn's dynamics
+
+
+def test_twist_steps_equal_their_wheel_speed_twins(vehicle):
+    v, omega = 1.0, 0.5
+    v_left, v_right = kinematics.from_twist(v, omega, L)
+    a = Stepper(vehicle=vehicle)
+    b = Stepper(vehicle=vehicle)
+    a.reset()
+    b.reset()
+    for _ in range(50):
+        a.step_twist(v, omega)
+        b.step(float(v_left), float(v_right))
+    assert np.array_equal(a.trajectory().pose, b.trajectory().pose)
+
+
+def test_twist_segment_equals_its_wheel_speed_twin(vehicle):
+    twist = Segment.twist(1.0, 0.5, 3.0, half_width=L)
+    v_left, v_right = kinematics.from_twist(1.0, 0.5, L)
+    twin = Segment(float(v_left), float(v_right), 3.0)
+    runs = [simulate(Program((s,), half_width=L), vehicle=vehicle) for s in (twist, twin)]
+    assert np.array_equal(runs[0].pose, runs[1].pose)
+    assert twist.v_left == pytest.approx(0.1) and twist.v_right == pytest.approx(1.9)
+
+
+@pytest.mark.parametrize(
+    "v, omega, roman",
+    [(1, 0.2, "I"), (1, 0, "II"), (1, -0.2, "III"), (0, 0.5, "IV"), (0, 0, "V"), (0, -0.5, "VI"),
+     (-1, -0.2, "VII"), (-1, 0, "VIII"), (-1, 0.2, "IX")],
+)  # fmt: skip
+def test_nine_types_from_twists(v, omega, roman):
+    """Table 1 from (v, omega): backward with CCW yaw has its centre on the right (IX)."""
+    assert Segment.twist(v, omega, 1.0, half_width=L).motion_type.roman == roman
+
+
+def test_drive_twist_reports_r_2(capsys):
+    assert main(["drive", "--v", "1", "--omega", "0.5", "--duration", "8", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["motion_type"] == "I"
+    assert result["radius_analytic"] == pytest.approx(2.0, rel=1e-12)  # R = v / omega
+    # Measured over the steady window: the servo feedforward holds R to 0.03% (README).
+    assert result["radius_measured"] == pytest.approx(2.0, rel=1e-3)
+    assert result["v_left"] == pytest.approx(0.1) and result["v_right"] == pytest.approx(1.9)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["--v", "1", "--duration", "2"], ["--vl", "1", "--vr", "1", "--omega", "1", "--duration", "2"]],
+)
+def test_drive_needs_one_pair(argv, capsys):
+    assert main(["drive", *argv]) == 2
+    err = capsys.readouterr().err
+    assert "--v and --omega" in err and len(err.strip().splitlines()) == 1
+
+
+def test_twist_in_a_json_program():
+    program = program_from_dict(
+        {"half_width": L, "segments": [{"kind": "twist", "v": 1.0, "omega": -0.5, "duration": 2}]}
+    )
+    segment = program.segments[0]
+    assert (segment.v_left, segment.v_right) == pytest.approx((1.9, 0.1))
+    with pytest.raises(ValueError, match=r"segments\[0\] \(twist\) is missing field\(s\) \['omega'\]"):
+        program_from_dict({"segments": [{"kind": "twist", "v": 1.0, "duration": 2}]})
+
+
+def test_from_ros_maps_the_parameters():
+    """ROS's wheel_separation is the full track 2L; the multipliers correct the nominal values."""
+    params = VehicleParams.from_ros(wheel_separation=0.160, wheel_radius=0.033, wheel_mass=0.03)
+    assert params.half_width == pytest.approx(0.080)
+    assert params.wheel_radius == pytest.approx(0.033)
+    assert params.wheel_mass == 0.03
+    scaled = VehicleParams.from_ros(
+        wheel_separation=0.160, wheel_radius=0.033, wheel_separation_multiplier=1.05,
+        left_wheel_radius_multiplier=0.98, right_wheel_radius_multiplier=1.02,
+    )  # fmt: skip
+    assert scaled.half_width == pytest.approx(0.084)
+    assert scaled.wheel_radius == pytest.approx(0.033)  # the mean of 0.98 and 1.02
+    assert scaled.wheel_radius * scaled.left_wheel_radius_scale == pytest.approx(0.033 * 0.98)
+    assert scaled.wheel_radius * scaled.right_wheel_radius_scale == pytest.approx(0.033 * 1.02)
+    with pytest.raises(ValueError, match="wheel_separation"):
+        VehicleParams.from_ros(wheel_separation=-1, wheel_radius=0.033)
+    with pytest.raises(ValueError, match="left_wheel_radius_multiplier"):
+        VehicleParams.from_ros(wheel_separation=1, wheel_radius=0.1, left_wheel_radius_multiplier=0)
+    with pytest.raises(ValueError, match="half_width comes from the ROS"):
+        VehicleParams.from_ros(wheel_separation=1, wheel_radius=0.1, half_width=0.5)
+
+
+def test_planner_takes_l_from_the_vehicle():
+    plan = VehicleParams.indoor().planner()
+    assert plan.half_width == 0.080
+    arc = plan.arc(0.5, angle_deg=180, speed=0.1)
+    assert arc == Segment.arc(0.5, angle_deg=180, speed=0.1, half_width=0.080)
+    assert plan.spin(angle_deg=90, wheel_speed=0.1).duration == pytest.approx(
+        math.pi / 2 * 0.080 / 0.1
+    )
+    program = plan.program([plan.straight(1.0, speed=0.2), arc, plan.twist(0.1, 0.5, 1.0)])
+    assert program.half_width == 0.080
+    with pytest.raises(ValueError, match="half_width"):
+        Planner(0.0)
+
+
+def test_a_fault_ends_the_episode():
+    """A light robot commanded a full-range spin jump bounces off the floor: the lift check
+    fires, ``fault`` holds it, and the next step refuses to run on."""
+    stepper = Stepper(VehicleParams.indoor(), max_wheel_lift=1e-4)  # 0.1 mm: any bounce
+    stepper.reset()
+    limit = stepper.max_wheel_speed
+    for _ in range(200):
+        stepper.step(-limit, limit)
+        if stepper.fault is not None:
+            break
+    assert stepper.fault is not None and "left the ground" in str(stepper.fault)
+    with pytest.raises(ValueError, match="ended on a fault"):
+        stepper.step(0.0, 0.0)
+    stepper.reset()
+    assert stepper.fault is None
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda s: s.step(math.nan, 0.0), "V_L"),
+        (lambda s: s.step(0.0, 11.0), r"V_R = 11 m/s is beyond the wheel servo range"),
+        (lambda s: s.step_twist(math.inf, 0.0), "v must be a finite"),
+        (lambda s: s.step("1", 0.0), "V_L"),
+        (lambda s: s.reset((0.0, 0.0)), "pose must be 3 numbers"),
+        (lambda s: s.reset(speeds=(0.0, math.nan)), r"speeds\[1\]"),
+    ],
+)
+def test_bad_commands_are_value_errors(vehicle, call, match):
+    stepper = Stepper(vehicle=vehicle)
+    stepper.reset()
+    with pytest.raises(ValueError, match=match):
+        call(stepper)
+
+
+def test_bad_construction_and_order(vehicle):
+    with pytest.raises(ValueError, match="control_period must be a whole number"):
+        Stepper(vehicle=vehicle, control_period=0.003)
+    with pytest.raises(ValueError, match="call reset"):
+        Stepper(vehicle=vehicle).step(0.0, 0.0)

@@ -1,0 +1,349 @@
+"""``twowheel_mj/Track-v0``: follow a program's reference path, as a Gymnasium environment.
+
+The task: drive the MuJoCo vehicle along the reference of a `Program` (default the paper's
+stadium) by choosing, every control period, the wheel speeds (``action="wheels"``) or a body
+twist (``action="twist"``). The reference is the program under the default motion profile
+(`twowheel_mj.profiles`: acceleration-limited ramps that stop between segments), the path a
+torque-limited vehicle can follow; its no-slip kinematics (eqs. 5-7) give the pose and the
+feed-forward twist at every instant. The physics is `twowheel_mj.stepper.Stepper`: the project's
+stepping core, servo model and fault checks.
+
+Registration: importing `twowheel_mj` registers the id when gymnasium is already imported, and
+importing this module always does; ``gymnasium.make("twowheel_mj:twowheel_mj/Track-v0")``
+imports it for you::
+
+    import gymnasium as gym
+    import twowheel_mj  # registers twowheel_mj/Track-v0
+
+    env = gym.make("twowheel_mj/Track-v0", program="bowtie", action="twist")
+
+Spaces (SI units; ``V_max`` is the servo range in m/s, ``L`` the half track width):
+
+- action ``"wheels"``: (V_L, V_R) in m/s, each in [-V_max, V_max];
+  ``"twist"``: (v m/s, omega rad/s) in [-V_max / 2, V_max / 2] x [-V_max / (2 L), V_max / (2 L)],
+  the largest box whose every twist the servos can do (|v| + |omega| L <= V_max). An action
+  outside the box, of another shape, or not finite is a ValueError: nothing is clipped.
+- observation, float64, shape (10,):
+
+  ====  ===========  ====  ===========================================================
+  #     name         unit  meaning
+  ====  ===========  ====  ===========================================================
+  0     e_x          m     reference position minus P's, along P's heading
+  1     e_y          m     the same, to P's left
+  2     e_theta      rad   reference heading minus P's, wrapped to (-pi, pi]
+  3     v            m/s   P's measured speed along its heading
+  4     omega        rad/s measured yaw rate (CCW > 0)
+  5     v_ref        m/s   the reference's speed now (feed-forward)
+  6     omega_ref    rad/s the reference's yaw rate now
+  7     V_L          m/s   left wheel contact speed (spin rate times radius)
+  8     V_R          m/s   right wheel contact speed
+  9     time_left    s     until the program's end
+  ====  ===========  ====  ===========================================================
+
+- reward per step: ``-(|e| + heading_weight |e_theta| + effort_weight (a_L^2 + a_R^2) / 2)``
+  with |e| the position error (m), and a the action's wheel speeds over V_max (the twist's
+  wheel speeds for ``"twist"``): a tracking error in metres and a dimensionless effort.
+- terminated: the physics faulted (a wheel lifted, the vehicle flipped, MuJoCo diverged), or the
+  position error passed ``max_error`` (m). truncated: the program's end was reached.
+- ``info``: ``position_error`` (m), ``time`` (s), ``fault`` (the message, or None).
+
+Seeded resets may randomise the start (``start_noise``: uniform offsets of P's position, m, and
+heading, rad) and the wheel friction (``friction_range``: a uniform mu); both off by default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from twowheel_mj.inputs import choice, finite_number
+from twowheel_mj.profiles import profile_program
+from twowheel_mj.programs import plan_for
+from twowheel_mj.segments import Program
+from twowheel_mj.stepper import Stepper
+from twowheel_mj.vehicle import Vehicle, VehicleParams
+
+__all__ = ["ENV_ID", "TrackEnv", "register"]
+
+ENV_ID = "twowheel_mj/Track-v0"
+
+VEHICLE_PRESETS = {
+    "paper": VehicleParams.paper,
+    "indoor": VehicleParams.indoor,
+    "plain_servo": VehicleParams.plain_servo,
+}
+
+
+def register() -> None:
+    """Register `ENV_ID` with gymnasium (once)."""
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="twowheel_mj.env:TrackEnv")
+
+
+def _params(vehicle: str | VehicleParams) -> VehicleParams:
+    if isinstance(vehicle, VehicleParams):
+        return vehicle
+    if isinstance(vehicle, str) and vehicle in VEHICLE_PRESETS:
+        return VEHICLE_PRESETS[vehicle]()
+    if isinstance(vehicle, str) and vehicle.endswith(".json"):
+        return VehicleParams.from_json(vehicle)
+    raise ValueError(
+        f"vehicle must be a preset ({', '.join(VEHICLE_PRESETS)}), a .json file or a "
+        f"VehicleParams, got {vehicle!r}"
+    )
+
+
+def _program(program: str | Program, half_width: float) -> Program:
+    if isinstance(program, Program):
+        if not math.isclose(program.half_width, half_width, rel_tol=1e-9):
+            raise ValueError(
+                f"program is planned for half_width {program.half_width:g} m but the vehicle has "
+                f"L = {half_width:g} m; plan it for this vehicle"
+            )
+        return program
+    return plan_for(program, half_width=half_width)[0]
+
+
+def _wrap(angle: float) -> float:
+    """``angle`` (rad) wrapped to (-pi, pi]."""
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
+
+
+class TrackEnv(gymnasium.Env):
+    """Follow a program's reference with the MuJoCo vehicle (see the module docstring).
+
+    Args:
+      program: a built-in name (``"stadium"``, ``"bowtie"``), a JSON program file, or a
+        `Program` planned for the vehicle's L.
+      vehicle: a preset (``"paper"``, ``"indoor"``, ``"plain_servo"``), a JSON vehicle file or a
+        `VehicleParams`.
+      action: ``"wheels"`` (V_L, V_R m/s) or ``"twist"`` (v m/s, omega rad/s).
+      control_period: how long each action is held (s), whole physics steps.
+      heading_weight: reward weight of the heading error (m per rad).
+      effort_weight: reward weight of the effort (m).
+      max_error: terminate when the position error passes this (m), 5 by default: lost, on the
+        paper's 10 m circles; None never (the observation's error bounds are then infinite).
+      start_noise: (position m, heading rad) half-ranges of the seeded start offset.
+      friction_range: (low, high) of a seeded uniform wheel friction; None keeps the vehicle's.
+      render_mode: None or ``"rgb_array"``.
+      width, height: rendered frame size (px).
+      camera: a camera of the scene (``"track"`` follows the vehicle, ``"top"`` looks down).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(
+        self,
+        program: str | Program = "stadium",
+        vehicle: str | VehicleParams = "paper",
+        *,
+        action: str = "wheels",
+        control_period: float = 0.02,
+        heading_weight: float = 0.5,
+        effort_weight: float = 0.01,
+        max_error: float | None = 5.0,
+        start_noise: tuple[float, float] = (0.0, 0.0),
+        friction_range: tuple[float, float] | None = None,
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+        camera: str = "track",
+    ):
+        self._params = _params(vehicle)
+        self.program = _program(program, self._params.half_width)
+        self.action_kind = choice("action", action, ("wheels", "twist"))
+        self.heading_weight = finite_number("heading_weight", heading_weight, "m/rad", minimum=0)
+        self.effort_weight = finite_number("effort_weight", effort_weight, "m", minimum=0)
+        self.max_error = None
+        if max_error is not None:
+            self.max_error = finite_number("max_error", max_error, "m", minimum=0, strict=True)
+        noise = tuple(start_noise) if np.ndim(start_noise) == 1 else ()
+        if len(noise) != 2:
+            raise ValueError(f"start_noise must be (position m, heading rad), got {start_noise!r}")
+        self.start_noise = (
+            finite_number("start_noise[0]", noise[0], "m", minimum=0),
+            finite_number("start_noise[1]", noise[1], "rad", minimum=0),
+        )
+        self.friction_range = None
+        if friction_range is not None:
+            low, high = (tuple(friction_range) + (None, None))[:2]
+            low = finite_number("friction_range[0]", low, minimum=0, strict=True)
+            high = finite_number("friction_range[1]", high, minimum=low)
+            self.friction_range = (low, high)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.width, self.height, self.camera = width, height, camera
+
+        self._vehicles: dict[float, Vehicle] = {}
+        vehicle_model = self._vehicle(self._params.friction)
+        self._stepper = Stepper(vehicle=vehicle_model, control_period=control_period)
+        self.control_period = self._stepper.control_period
+        self._reference(vehicle_model)
+
+        v_max = self._stepper.max_wheel_speed
+        self._v_max = v_max
+        half_width = self._params.half_width
+        if self.action_kind == "wheels":
+            high = np.array([v_max, v_max])
+        else:
+            high = np.array([v_max / 2.0, v_max / (2.0 * half_width)])
+        self.action_space = spaces.Box(-high, high, dtype=np.float64)
+        # Bounds: the errors stay within max_error (the episode ends beyond it) plus what one
+        # period can add; measured speeds within twice the servo range (a sliding wheel can
+        # outrun its command, not double it); time within the program.
+        reach = (math.inf if self.max_error is None else self.max_error) + 2 * v_max * (
+            self.control_period
+        )
+        rate = v_max / half_width
+        high = np.array([reach, reach, math.pi, 2 * v_max, 2 * rate, v_max, rate, 2 * v_max,
+                         2 * v_max, self.reference_duration])  # fmt: skip
+        low = -high
+        low[-1] = 0.0
+        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+        self._renderer = None
+        self._period = 0
+        self._obs = None
+
+    # The reference ------------------------------------------------------------------------
+
+    def _vehicle(self, friction: float) -> Vehicle:
+        """The compiled vehicle for this friction (cached: compiling costs ~10 ms)."""
+        if friction not in self._vehicles:
+            params = dataclasses.replace(self._params, friction=friction)
+            self._vehicles[friction] = Vehicle.build(params)
+        return self._vehicles[friction]
+
+    def _reference(self, vehicle: Vehicle) -> None:
+        """The reference pose and twist at every observation's time (one step late)."""
+        profile = profile_program(self.program, max_accel=vehicle.params.accel_limit)
+        steps = self._stepper.control_steps
+        dt = float(vehicle.model.opt.timestep)
+        self.n_periods = max(1, math.ceil(profile.duration / self.control_period - 1e-9))
+        k = np.arange(self.n_periods + 1)
+        times = np.maximum(k * steps - 1, 0) * dt  # the state an observation holds
+        self._ref_times = times
+        self._ref_pose = profile.pose(times)
+        speeds = profile.speeds_at(times)
+        half_width = self._params.half_width
+        self._ref_twist = np.column_stack(
+            [0.5 * (speeds[:, 0] + speeds[:, 1]), (speeds[:, 1] - speeds[:, 0]) / (2 * half_width)]
+        )
+        self.reference_duration = profile.duration
+
+    # Gymnasium API ------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        friction = self._params.friction
+        if self.friction_range is not None:
+            friction = float(self.np_random.uniform(*self.friction_range))
+        vehicle = self._vehicle(friction)
+        if self._stepper.vehicle is not vehicle:
+            self._stepper = Stepper(vehicle=vehicle, control_period=self.control_period)
+            self._close_renderer()
+        x0, y0, theta0 = self.program.pose0
+        position_noise, heading_noise = self.start_noise
+        if position_noise or heading_noise:
+            dx, dy = self.np_random.uniform(-position_noise, position_noise, size=2)
+            x0, y0 = x0 + float(dx), y0 + float(dy)
+            theta0 += float(self.np_random.uniform(-heading_noise, heading_noise))
+        self._stepper.reset((x0, y0, theta0))
+        self._period = 0
+        observation, error = self._observe()
+        return observation, {"position_error": error, "time": 0.0, "fault": None,
+                             "friction": friction}  # fmt: skip
+
+    def step(self, action):
+        array = np.asarray(action, dtype=float) if not isinstance(action, np.ndarray) else action
+        if array.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {np.shape(action)}")
+        if not np.all(np.isfinite(array)):
+            raise ValueError(f"action must be finite, got {array.tolist()}")
+        if not self.action_space.contains(array.astype(np.float64, copy=False)):
+            raise ValueError(
+                f"action {array.tolist()} is outside the action space [{self.action_space.low}, "
+                f"{self.action_space.high}] ({self.action_kind}); nothing is clipped"
+            )
+        a, b = float(array[0]), float(array[1])
+        if self.action_kind == "wheels":
+            obs = self._stepper.step(a, b)
+        else:
+            obs = self._stepper.step_twist(a, b)
+        self._period += 1
+        observation, error = self._observe(obs)
+        command = obs.command / self._v_max
+        effort = 0.5 * float(command[0] ** 2 + command[1] ** 2)
+        reward = -(error + self.heading_weight * abs(observation[2]) + self.effort_weight * effort)
+        fault = self._stepper.fault
+        terminated = fault is not None or (self.max_error is not None and error > self.max_error)
+        truncated = not terminated and self._period >= self.n_periods
+        info = {
+            "position_error": error,
+            "time": float(obs.time),
+            "fault": None if fault is None else str(fault),
+        }
+        return observation, float(reward), bool(terminated), bool(truncated), info
+
+    def _observe(self, obs=None) -> tuple[np.ndarray, float]:
+        """The observation vector and the position error (m)."""
+        obs = self._stepper.observation() if obs is None else obs
+        k = min(self._period, self.n_periods)
+        x, y, theta = obs.pose
+        rx, ry, rtheta = self._ref_pose[k]
+        c, s = math.cos(theta), math.sin(theta)
+        dx, dy = rx - x, ry - y
+        r = self._stepper.wheel_radius
+        observation = np.array(
+            [
+                c * dx + s * dy,
+                -s * dx + c * dy,
+                _wrap(rtheta - theta),
+                obs.twist[0],
+                obs.twist[1],
+                self._ref_twist[k, 0],
+                self._ref_twist[k, 1],
+                obs.wheel_speed[0] * r,
+                obs.wheel_speed[1] * r,
+                max(self.reference_duration - float(obs.time), 0.0),
+            ]
+        )
+        return observation, math.hypot(dx, dy)
+
+    @property
+    def stepper(self) -> Stepper:
+        """The physics (read its `trajectory` after an episode)."""
+        return self._stepper
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        import mujoco
+
+        from twowheel_mj.render import open_renderer
+
+        if self._renderer is None:
+            self._renderer = open_renderer(self._stepper.vehicle.model, self.width, self.height)
+        data = self._stepper.data
+        camera = mujoco.mj_name2id(self._stepper.vehicle.model, mujoco.mjtObj.mjOBJ_CAMERA,
+                                   self.camera)  # fmt: skip
+        if camera < 0:
+            raise ValueError(f"camera {self.camera!r} is not in the model")
+        self._renderer.update_scene(data, camera=camera)
+        return self._renderer.render()
+
+    def _close_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def close(self) -> None:
+        self._close_renderer()
+        super().close()
+
+
+register()
