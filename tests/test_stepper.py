@@ -111,7 +111,10 @@ def test_drive_twist_reports_r_2(capsys):
 
 @pytest.mark.parametrize(
     "argv",
-    [["--v", "1", "--duration", "2"], ["--vl", "1", "--vr", "1", "--omega", "1", "--duration", "2"]],
+    [
+        ["--v", "1", "--duration", "2"],
+        ["--vl", "1", "--vr", "1", "--omega", "1", "--duration", "2"],
+    ],
 )
 def test_drive_needs_one_pair(argv, capsys):
     assert main(["drive", *argv]) == 2
@@ -125,7 +128,8 @@ def test_twist_in_a_json_program():
     )
     segment = program.segments[0]
     assert (segment.v_left, segment.v_right) == pytest.approx((1.9, 0.1))
-    with pytest.raises(ValueError, match=r"segments\[0\] \(twist\) is missing field\(s\) \['omega'\]"):
+    missing = r"segments\[0\] \(twist\) is missing field\(s\) \['omega'\]"
+    with pytest.raises(ValueError, match=missing):
         program_from_dict({"segments": [{"kind": "twist", "v": 1.0, "duration": 2}]})
 
 
