@@ -193,6 +193,7 @@ class TrackEnv(gymnasium.Env):
         else:
             high = np.array([v_max / 2.0, v_max / (2.0 * half_width)])
         self.action_space = spaces.Box(-high, high, dtype=np.float64)
+        self._high = (float(high[0]), float(high[1]))
         # Bounds: the errors stay within max_error (the episode ends beyond it) plus what one
         # period can add; measured speeds within twice the servo range (a sliding wheel can
         # outrun its command, not double it); time within the program.
@@ -259,17 +260,20 @@ class TrackEnv(gymnasium.Env):
                              "friction": friction}  # fmt: skip
 
     def step(self, action):
-        array = np.asarray(action, dtype=float) if not isinstance(action, np.ndarray) else action
-        if array.shape != (2,):
+        if np.shape(action) != (2,):
             raise ValueError(f"action must have shape (2,), got {np.shape(action)}")
-        if not np.all(np.isfinite(array)):
-            raise ValueError(f"action must be finite, got {array.tolist()}")
-        if not self.action_space.contains(array.astype(np.float64, copy=False)):
+        try:
+            a, b = float(action[0]), float(action[1])
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be two numbers, got {action!r}") from None
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise ValueError(f"action must be finite, got {[a, b]}")
+        high_a, high_b = self._high
+        if abs(a) > high_a or abs(b) > high_b:  # the Box's own test, on floats: cheaper
             raise ValueError(
-                f"action {array.tolist()} is outside the action space [{self.action_space.low}, "
+                f"action {[a, b]} is outside the action space [{self.action_space.low}, "
                 f"{self.action_space.high}] ({self.action_kind}); nothing is clipped"
             )
-        a, b = float(array[0]), float(array[1])
         if self.action_kind == "wheels":
             obs = self._stepper.step(a, b)
         else:

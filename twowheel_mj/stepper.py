@@ -23,8 +23,8 @@ Example::
 
 from __future__ import annotations
 
-import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -43,8 +43,7 @@ from twowheel_mj.vehicle import Vehicle, VehicleParams
 __all__ = ["Observation", "Stepper"]
 
 
-@dataclasses.dataclass(frozen=True)
-class Observation:
+class Observation(NamedTuple):
     """The vehicle's state after a control period (sensors read one physics step late, as in
     every runner: see `twowheel_mj.stepping`).
 
@@ -116,22 +115,19 @@ class Stepper:
         self.half_width = geometry.half_width
         self.wheel_radius = geometry.wheel_radius
         self.max_wheel_speed = geometry.max_wheel_speed * geometry.wheel_radius  # m/s
-        slices = vehicle.sensor_slices()
-        self._slices = {
-            name: slices[name]
-            for name in (
-                "axle_pos", "axle_quat", "axle_linvel", "axle_angvel", "left_wheel_angle",
-                "right_wheel_angle", "left_wheel_speed", "right_wheel_speed",
-                "left_wheel_touch", "right_wheel_touch", "caster_touch", "left_wheel_pos",
-                "right_wheel_pos",
-            )
-        }  # fmt: skip
-        first = {name: slices[name].start for name in self._slices}
-        self._take = {  # sensordata indices of the observation's vectors
-            "wheel_angle": [first["left_wheel_angle"], first["right_wheel_angle"]],
-            "wheel_speed": [first["left_wheel_speed"], first["right_wheel_speed"]],
-            "normal_force": [first[f"{n}_touch"] for n in ("left_wheel", "right_wheel", "caster")],
-        }
+        s = vehicle.sensor_slices()
+        # One gather per observation (sensordata indices): x y, quaternion w x y z, linear
+        # velocity x y, yaw rate, wheel angles, wheel speeds, normal forces L R caster, wheel
+        # centre heights L R.
+        self._gather = np.array(
+            [s["axle_pos"].start, s["axle_pos"].start + 1, *range(s["axle_quat"].start,
+             s["axle_quat"].stop), s["axle_linvel"].start, s["axle_linvel"].start + 1,
+             s["axle_angvel"].start + 2, s["left_wheel_angle"].start,
+             s["right_wheel_angle"].start, s["left_wheel_speed"].start,
+             s["right_wheel_speed"].start, s["left_wheel_touch"].start,
+             s["right_wheel_touch"].start, s["caster_touch"].start,
+             s["left_wheel_pos"].start + 2, s["right_wheel_pos"].start + 2]
+        )  # fmt: skip
         self._engine: SingleEngine | None = None
         self._loop: Loop | None = None
         self.fault: SimulationError | None = None
@@ -238,28 +234,23 @@ class Stepper:
     def observation(self) -> Observation:
         """The state now (see `Observation`)."""
         loop = self._require_reset()
-        data, s = self._engine.sensordata, self._slices
-        w, x, y, z = data[s["axle_quat"]]
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))  # as `yaw_of`
+        values = self._engine.sensordata[self._gather]
+        x, y, w, qx, qy, qz, vx, vy, rate = values[:9].tolist()
+        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))  # `yaw_of`
         # Continuous heading: the branch nearest the previous observation's (a period turns
         # far less than pi: 30 rad/s servos on the paper vehicle turn 0.1 rad in 20 ms).
         heading = yaw + 2.0 * math.pi * round((self._heading - yaw) / (2.0 * math.pi))
         self._heading = heading
-        linvel = data[s["axle_linvel"]]
-        speed = linvel[0] * math.cos(heading) + linvel[1] * math.sin(heading)
-        rest = self._engine._faults.rest_height
-        lift_index = self._engine._faults.lift_index
-        command = np.array(self._command)
-        position, take = data[s["axle_pos"]], self._take
+        speed = vx * math.cos(heading) + vy * math.sin(heading)
         return Observation(
             time=max(loop.step - 1, 0) * loop.dt,
-            pose=np.array([position[0], position[1], heading]),
-            twist=np.array([speed, data[s["axle_angvel"]][2]]),
-            wheel_angle=data[take["wheel_angle"]],
-            wheel_speed=data[take["wheel_speed"]],
-            normal_force=data[take["normal_force"]],
-            lift=data[lift_index] - rest,
-            command=command,
+            pose=np.array([x, y, heading]),
+            twist=np.array([speed, rate]),
+            wheel_angle=values[9:11],
+            wheel_speed=values[11:13],
+            normal_force=values[13:16],
+            lift=values[16:18] - self._engine._faults.rest_height,
+            command=np.array(self._command),
         )
 
     def trajectory(self) -> Trajectory:

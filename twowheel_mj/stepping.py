@@ -475,6 +475,10 @@ class SingleEngine:
     def step(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.data, nstep=nstep)
 
+    def fine(self, row: np.ndarray) -> bool:
+        """True when no warning was counted and ``row`` is upright, both wheels down (cheap)."""
+        return not self.data.warning.number.any() and self._faults._fine(row)
+
     def check(
         self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray, ctrl: np.ndarray
     ) -> None:
@@ -596,6 +600,10 @@ class BatchEngine:
         self._step += nstep
         if self._progress is not None:
             self._progress(nstep * self.nsim)
+
+    def fine(self, row: np.ndarray) -> bool:
+        """Never: a batch counts every sample in `check`."""
+        return False
 
     def check(
         self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray, ctrl: np.ndarray
@@ -722,6 +730,8 @@ class Loop:
         if not count:
             return
         engine, rows, changes = self.engine, self.rows, self.change_steps
+        if count == 1 and engine.fine(rows.data[rows.n - 1]):  # a stepper's every period
+            return
         # The state a sample holds is one step old: its command is the last sent before that.
         before = [max(step - 1, 0) for step in self.steps[-count:]]
         piece = [bisect.bisect_right(changes, step) - 1 for step in before]
