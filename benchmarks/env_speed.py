@@ -27,8 +27,8 @@ import time
 import mujoco
 import numpy as np
 
-from twowheel_mj.stepping import Schedule, SingleEngine, run
 from twowheel_mj.stepper import Stepper
+from twowheel_mj.stepping import Schedule, SingleEngine, run
 from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 STEPS_PER_PERIOD = 10
