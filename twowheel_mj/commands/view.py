@@ -13,6 +13,7 @@ import argparse
 import math
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 
@@ -86,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
     import mujoco
     import mujoco.viewer
 
+    before = set(threading.enumerate())
     try:
         viewer = mujoco.viewer.launch_passive(vehicle.model, stepper.data)
     except Exception as error:  # GLFW raises several types; all mean "no window"
@@ -99,9 +101,19 @@ def run(args: argparse.Namespace) -> int:
             ahead = (k + 1) * stepper.control_period / speed - (time.perf_counter() - start)
             if ahead > 0:
                 time.sleep(ahead)
+    _wait_closed(set(threading.enumerate()) - before)
     if stepper.fault is not None:
         raise ValueError(f"the run stopped: {stepper.fault}")
     return 0
+
+
+def _wait_closed(threads, timeout: float = 5.0) -> None:
+    """Join the viewer's render ``threads`` (up to ``timeout`` s): a process that exits while
+    that thread still tears its window down crashes in GLFW (seen with MuJoCo 4.1 on X11); the
+    handle's ``is_running()`` turns False before the thread ends."""
+    deadline = time.monotonic() + timeout
+    for thread in threads:
+        thread.join(max(0.0, deadline - time.monotonic()))
 
 
 def _trail_point(scene, position, mujoco) -> None:
