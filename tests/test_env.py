@@ -127,3 +127,17 @@ def test_bad_options_name_themselves():
         track.TrackEnv(start_noise=(-1.0, 0.0))
     with pytest.raises(ValueError, match="render_mode"):
         track.TrackEnv(render_mode="human")
+
+
+def test_the_readme_gym_example_runs():
+    import pathlib
+    import re
+
+    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"<!-- gym-example -->\n```python\n(.*?)```", readme, re.S).group(1)
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)
+    assert namespace["env"].spec.id == track.ENV_ID
+    assert not namespace["terminated"] and not namespace["truncated"]
+    assert namespace["info"]["position_error"] < 1e-3  # one period on the reference's twist
+    assert namespace["env"].render().shape == (240, 320, 3)

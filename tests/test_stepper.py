@@ -209,3 +209,28 @@ def test_bad_construction_and_order(vehicle):
         Stepper(vehicle=vehicle, control_period=0.003)
     with pytest.raises(ValueError, match="call reset"):
         Stepper(vehicle=vehicle).step(0.0, 0.0)
+
+
+def readme_block(marker: str) -> str:
+    """The README's ``marker`` example, as a user would paste it."""
+    import pathlib
+    import re
+
+    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    return re.search(rf"<!-- {marker} -->\n```python\n(.*?)```", readme, re.S).group(1)
+
+
+def test_the_readme_stepper_example_circles_at_r():
+    """250 periods of (0.1 m/s, 0.5 rad/s) on the indoor robot: P circles at R = v / omega =
+    0.2 m (eq. 15). Fitted after the first second: radius 0.19999959 m measured, bound 0.1% (the
+    servo feedforward holds a steady turn to 0.03%); the step from rest shifts the centre by
+    4.6 mm from (0, 0.2) (the start transient), bound 1 cm."""
+    from twowheel_mj.analysis import fit_circle
+
+    namespace: dict = {}
+    exec(compile(readme_block("stepper-example"), "README.md", "exec"), namespace)
+    obs, trajectory = namespace["obs"], namespace["trajectory"]
+    assert obs.time == pytest.approx(5.0 - 0.002)
+    circle = fit_circle(trajectory.pose[50:, :2])
+    assert circle.radius == pytest.approx(0.2, rel=1e-3)
+    assert np.hypot(circle.center[0], circle.center[1] - 0.2) < 0.01
