@@ -120,6 +120,39 @@ MUTATIONS = (
         "\nselect_gl_backend()  # before anything", "\npass  # before anything",
         "tests/test_render.py::test_the_renderer_chooses_a_headless_backend_before_mujoco_loads",
     ),
+    _one(
+        "stepper-holds-one-step-long", "twowheel_mj/stepper.py",
+        "loop.advance(self.control_steps)", "loop.advance(self.control_steps + 1)",
+        "tests/test_stepper.py::test_stepped_commands_equal_the_program_bit_for_bit",
+    ),
+    _one(
+        "loop-drops-the-period-end-sample", "twowheel_mj/stepper.py",
+        "                loop.sample()  # a period end is always a sample", "                pass",
+        "tests/test_stepper.py::test_every_period_end_is_a_sample",
+    ),
+    _one(
+        "twist-omega-sign", "twowheel_mj/kinematics.py",
+        "return _scalar_or_array(speed - rate * length), _scalar_or_array(speed + rate * length)",
+        "return _scalar_or_array(speed + rate * length), _scalar_or_array(speed - rate * length)",
+        "tests/test_stepper.py::test_drive_twist_reports_r_2",
+    ),
+    _one(
+        "ros-separation-taken-as-l", "twowheel_mj/vehicle.py",
+        '"half_width": 0.5 * separation * multipliers[0],',
+        '"half_width": separation * multipliers[0],',
+        "tests/test_stepper.py::test_from_ros_maps_the_parameters",
+    ),
+    _one(
+        "env-error-lateral-sign", "twowheel_mj/env.py",
+        "                -s * dx + c * dy,", "                s * dx - c * dy,",
+        "tests/test_env.py::test_observation_errors_are_in_the_body_frame",
+    ),
+    _one(
+        "stepper-fault-never-checked", "twowheel_mj/stepper.py",
+        "            loop.check()\n        except SimulationError",
+        "            pass\n        except SimulationError",
+        "tests/test_stepper.py::test_a_fault_ends_the_episode",
+    ),
 )  # fmt: skip
 
 

@@ -1,5 +1,6 @@
 """The Gymnasium environment ``twowheel_mj/Track-v0`` (`twowheel_mj.env`)."""
 
+import math
 import subprocess
 import sys
 import warnings
@@ -79,6 +80,19 @@ def test_feedforward_follows_the_reference():
         assert not terminated
     assert worst < 0.05
     assert 0 < worst  # the physics is not the reference: a zero would mean we compared it to itself
+
+
+@pytest.mark.parametrize(
+    "pose, expected",
+    [((-0.3, 0.0, 0.0), (0.3, 0.0, 0.0)),  # behind the reference: e_x > 0
+     ((0.0, -0.5, 0.0), (0.0, 0.5, 0.0)),  # to its right: the reference is on the left, e_y > 0
+     ((0.0, 0.0, -0.2), (0.0, 0.0, 0.2)),  # heading clockwise of it: e_theta > 0
+     ((0.0, -0.5, math.pi / 2), (0.5, 0.0, -math.pi / 2))],  # facing +y, 0.5 m short: ahead
+)  # fmt: skip
+def test_observation_errors_are_in_the_body_frame(pose, expected):
+    environment = track.TrackEnv()
+    observation, _ = environment.reset(options={"pose": pose})
+    np.testing.assert_allclose(observation[:3], expected, atol=1e-3)  # 1 mm: the settling sink
 
 
 def test_rgb_array_has_the_configured_size():

@@ -67,6 +67,18 @@ def test_observation_is_the_recorded_state(vehicle):
     assert obs.normal_force.sum() == pytest.approx(weight, rel=0.02)  # 2%: the turn's dynamics
 
 
+def test_every_period_end_is_a_sample(vehicle):
+    """A sample period that does not divide the control period still samples each period's end
+    (what `trajectory` shares with the observations)."""
+    stepper = Stepper(vehicle=vehicle, control_period=0.02, record_every=7)
+    stepper.reset()
+    for _ in range(6):
+        stepper.step(1.0, 1.0)
+    steps = np.rint(stepper.trajectory().t / 0.002).astype(int) + 1  # the state is a step old
+    assert set(range(10, 61, 10)) <= set(steps.tolist())
+    assert set(range(7, 61, 7)) <= set(steps.tolist())
+
+
 def test_twist_steps_equal_their_wheel_speed_twins(vehicle):
     v, omega = 1.0, 0.5
     v_left, v_right = kinematics.from_twist(v, omega, L)
@@ -180,6 +192,8 @@ def test_a_fault_ends_the_episode():
         if stepper.fault is not None:
             break
     assert stepper.fault is not None and "left the ground" in str(stepper.fault)
+    # Reported in the period it happened, not a check block (50 samples, 1 s) later.
+    assert stepper.time - stepper.control_period <= stepper.fault.time <= stepper.time
     with pytest.raises(ValueError, match="ended on a fault"):
         stepper.step(0.0, 0.0)
     stepper.reset()

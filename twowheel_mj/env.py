@@ -49,6 +49,8 @@ Spaces (SI units; ``V_max`` is the servo range in m/s, ``L`` the half track widt
 
 Seeded resets may randomise the start (``start_noise``: uniform offsets of P's position, m, and
 heading, rad) and the wheel friction (``friction_range``: a uniform mu); both off by default.
+``reset(options={"pose": (x, y, theta)})`` starts P at a chosen pose instead of the program's
+(the noise still adds to it).
 """
 
 from __future__ import annotations
@@ -248,6 +250,11 @@ class TrackEnv(gymnasium.Env):
             self._stepper = Stepper(vehicle=vehicle, control_period=self.control_period)
             self._close_renderer()
         x0, y0, theta0 = self.program.pose0
+        if options and "pose" in options:  # a chosen start, e.g. to test a recovery
+            pose = np.asarray(options["pose"], dtype=float)
+            if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+                raise ValueError(f"options['pose'] must be (x m, y m, theta rad), got {pose}")
+            x0, y0, theta0 = (float(v) for v in pose)
         position_noise, heading_noise = self.start_noise
         if position_noise or heading_noise:
             dx, dy = self.np_random.uniform(-position_noise, position_noise, size=2)
