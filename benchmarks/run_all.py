@@ -12,6 +12,8 @@ output and collects the key figures:
   time of ``twowheel-mj paper`` (and ``--quick``);
 - ``fidelity.py``: the summary table (physics against the closed form);
 - ``closed_loop_table.py``: closure errors of the paper's programs, open and closed loop;
+- ``env_speed.py``: the step API's and the Gymnasium environment's cost per control period
+  against the stepping core;
 - ``soak.py`` (only with ``--soak``): an hour of simulated circling, memory and radius drift.
 
 ``--quick`` runs the smaller variants (``sweep_speed --quick``, ``render_speed --no-paper``,
@@ -188,6 +190,15 @@ def parse_closed_loop(text: str) -> list[Row]:
     return rows
 
 
+def parse_env_speed(text: str) -> list[Row]:
+    rows = []
+    for name, target in (("Stepper.step", ""), ("TrackEnv.step", "<= 1.3"),
+                         ("gymnasium.make(...).step", "<= 1.3")):  # fmt: skip
+        cells = _table_row(text, name, name)
+        rows.append((f"{name} / core at a 20 ms period (CPU time)", cells[2], target))
+    return rows
+
+
 def parse_soak(text: str) -> list[Row]:
     cont = _search(
         r"^continuous: (\d+) s simulated in ([\d.]+) s wall \((\d+)x\); RSS ([\d.]+) -> ([\d.]+) "
@@ -220,6 +231,7 @@ def plan(args: argparse.Namespace) -> list[tuple[str, list[str], Callable[[str],
         ("render_speed", ["--no-paper"] if quick else [], parse_render_speed),
         ("fidelity", [], parse_fidelity),
         ("closed_loop_table", [], parse_closed_loop),
+        ("env_speed", ["--repeats", "3"] if quick else [], parse_env_speed),
     ]
     if args.soak:
         jobs.append(("soak", ["--minutes", "10"] if quick else [], parse_soak))
