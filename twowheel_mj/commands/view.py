@@ -69,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj.inputs import finite_number
     from twowheel_mj.profiles import profile_program
     from twowheel_mj.programs import plan_for
+    from twowheel_mj.sim import check_program
     from twowheel_mj.stepper import Stepper
     from twowheel_mj.vehicle import Vehicle
 
@@ -80,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
         )
     vehicle = Vehicle.build(vehicle_params(args))
     program, _ = plan_for(args.program, half_width=vehicle.geometry.half_width)
+    check_program(program, vehicle)  # speeds beyond the servos: refused before any window
     motion = motion_options(args, vehicle)
     profile = profile_program(program, **motion)
     stepper = Stepper(vehicle=vehicle, control_period=args.control_period)
@@ -89,14 +91,23 @@ def run(args: argparse.Namespace) -> int:
 
     before = set(threading.enumerate())
     try:
-        viewer = mujoco.viewer.launch_passive(vehicle.model, stepper.data)
+        viewer = mujoco.viewer.launch_passive(
+            vehicle.model, stepper.data, show_left_ui=False, show_right_ui=False
+        )
     except Exception as error:  # GLFW raises several types; all mean "no window"
         raise ValueError(f"cannot open the MuJoCo viewer: {error}") from None
+    half_width = vehicle.geometry.half_width
+    with viewer.lock():  # follow the vehicle from behind and above, at its own scale
+        viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        viewer.cam.trackbodyid = vehicle.index.chassis_body
+        viewer.cam.distance = 8.0 * half_width
+        viewer.cam.elevation = -35.0
+        viewer.cam.azimuth = 225.0
     start = time.perf_counter()
     with viewer:
         for k in drive(stepper, profile, stop=lambda: not viewer.is_running()):
             if k % TRAIL_EVERY == 0:
-                _trail_point(viewer.user_scn, stepper.data.qpos[:3], mujoco)
+                _trail_point(viewer.user_scn, stepper.data.qpos[:3], 0.03 * half_width, mujoco)
             viewer.sync()
             ahead = (k + 1) * stepper.control_period / speed - (time.perf_counter() - start)
             if ahead > 0:
@@ -116,16 +127,17 @@ def _wait_closed(threads, timeout: float = 5.0) -> None:
         thread.join(max(0.0, deadline - time.monotonic()))
 
 
-def _trail_point(scene, position, mujoco) -> None:
-    """Add a small sphere at P to the viewer's user scene (while it has room)."""
+def _trail_point(scene, position, radius: float, mujoco) -> None:
+    """Add a sphere of ``radius`` m on the floor under P to the viewer's user scene (while it
+    has room)."""
     if scene.ngeom >= scene.maxgeom:
         return
     mujoco.mjv_initGeom(
         scene.geoms[scene.ngeom],
         mujoco.mjtGeom.mjGEOM_SPHERE,
-        [0.05, 0.0, 0.0],
-        [float(position[0]), float(position[1]), 0.02],
+        [radius, 0.0, 0.0],
+        [float(position[0]), float(position[1]), radius],
         [1, 0, 0, 0, 1, 0, 0, 0, 1],
-        [0.1, 0.3, 0.9, 0.8],
+        [0.95, 0.45, 0.1, 0.9],  # orange: apart from the blue chassis and floor
     )
     scene.ngeom += 1
