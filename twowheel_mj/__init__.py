@@ -2,8 +2,9 @@
 
 The analytic half (`kinematics`, `motion`, `segments`, `programs`, `profiles`) imports numpy
 only and is imported here. The physics names a user reaches for first (`simulate`,
-`VehicleParams`, `Vehicle`, `Trajectory`, `simulate_closed_loop`) are exported too, but loaded
-on first use, so ``import twowheel_mj`` does not load MuJoCo.
+`VehicleParams`, `Vehicle`, `Trajectory`, `simulate_closed_loop`, `Stepper`) are exported too,
+but loaded on first use, so ``import twowheel_mj`` does not load MuJoCo (unless gymnasium is
+already imported: then `twowheel_mj.env` registers ``twowheel_mj/Track-v0``).
 """
 
 from twowheel_mj.kinematics import (
@@ -20,7 +21,7 @@ from twowheel_mj.kinematics import (
 from twowheel_mj.motion import MotionType, classify, classify_array
 from twowheel_mj.profiles import CommandProfile, profile_program
 from twowheel_mj.programs import bowtie, load_program, program_from_dict, stadium
-from twowheel_mj.segments import KinematicTrajectory, Program, Segment
+from twowheel_mj.segments import KinematicTrajectory, Planner, Program, Segment
 
 __version__ = "0.1.0"
 
@@ -34,6 +35,7 @@ _PHYSICS = {  # name -> module, imported on first use (they load mujoco)
     "Vehicle": "twowheel_mj.vehicle",
     "VehicleParams": "twowheel_mj.vehicle",
     "simulate_closed_loop": "twowheel_mj.closed_loop",
+    "Stepper": "twowheel_mj.stepper",
 }
 
 
@@ -49,9 +51,11 @@ __all__ = [
     "CommandProfile",
     "KinematicTrajectory",
     "MotionType",
+    "Planner",
     "Program",
     "Segment",
     "SimulationError",
+    "Stepper",
     "Trajectory",
     "Vehicle",
     "VehicleParams",
