@@ -13,22 +13,22 @@ Every case must end in one line naming the input and leave nothing behind:
 Cases by kind (CLI + API; `test_docstring_counts_match_the_tables` keeps these numbers true):
 
     kind         what                                                        CLI  API
-    nan          NaN for a number                                             21   18
-    inf          +-inf for a number                                           14    9
-    huge         finite but absurd (1e300 s, 1e308 m/s, 1e308 m, 1e300 fps)  18   12
-    negative     a negative number where it must be >= 0 / > 0                20   21
-    zero         zero (or an empty list) where it must be > 0 / non-empty     16   24
-    type         a wrong type or malformed text (strings, objects, floats)    23   45
+    nan          NaN for a number                                             22   20
+    inf          +-inf for a number                                           15   10
+    huge         finite but absurd (1e300 s, 1e308 m/s, 1e308 m, 1e300 fps)   18   12
+    negative     a negative number where it must be >= 0 / > 0                20   23
+    zero         zero (or an empty list) where it must be > 0 / non-empty     17   27
+    type         a wrong type or malformed text (strings, objects, floats)    24   47
     json         empty, malformed, non-object, incomplete JSON programs/grids 24    9
-    name         unknown command, program, axis, preset, camera, kind...      16   14
-    missing      missing files, folders, arguments; an empty path ""          14    6
+    name         unknown command, program, axis, preset, camera, kind...      17   15
+    missing      missing files, folders, arguments; an empty path ""          15    7
     output       unwritable outputs, or bad options of a later output         14    6
     special      a FIFO or a device given as an input or an output file       10    4
     limit        beyond a named limit: file size, nesting, digits, segments    9    4
-    actuator     wheel speeds beyond the servo range                           8    4
+    actuator     wheel speeds beyond the servo range                           9    5
     unstable     timesteps and settings that make the model unstable           7    5
     framebuffer  resolutions beyond the 1920x1080 offscreen framebuffer        4    7
-    total                                                                     218  188
+    total                                                                    225  201
 
 Interrupts (Ctrl-C and SIGTERM, 18 more tests): each subcommand returns 130 with one line (143
 for SIGTERM); a sweep keeps its finished rows in a CSV complete up to the last finished row
@@ -69,8 +69,9 @@ from twowheel_mj.cli import COMMAND_MODULES, main
 from twowheel_mj.closed_loop import simulate_closed_loop
 from twowheel_mj.motion import classify, classify_array
 from twowheel_mj.odometry import OdometryParams
-from twowheel_mj.segments import Program, Segment
+from twowheel_mj.segments import Planner, Program, Segment
 from twowheel_mj.sim import SimulationError, simulate
+from twowheel_mj.stepper import Stepper
 from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 NAN, INF = math.nan, math.inf
@@ -533,6 +534,16 @@ CLI_CASES = [
     # one line even when the command had a note to make
     _cli("actuator", r"v_left = 20 m/s.*\(note: hw1_fast.json is planned for L = 1 m; its "
          "segments were re-planned", "path", "hw1_fast.json"),
+    # drive as a twist, and view
+    _cli("nan", "omega must be a finite", "drive", "--v", "1", "--omega", "nan", "--duration", "1"),
+    _cli("inf", r"\bv must be a finite", "drive", "--v", "inf", "--omega", "0", "--duration", "1"),
+    _cli("actuator", "beyond the wheel servo range", "drive", "--v", "10", "--omega", "1",
+         "--duration", "1"),
+    _cli("missing", "--v and --omega", "drive", "--v", "1", "--duration", "1"),
+    _cli("type", "--v and --omega", "drive", "--vl", "1", "--vr", "1", "--v", "1", "--omega",
+         "0", "--duration", "1"),
+    _cli("zero", "--speed must be", "view", "stadium", "--speed", "0"),
+    _cli("name", "neither a built-in", "view", "stadum"),
 ]
 # fmt: on
 
@@ -555,6 +566,12 @@ class Context:
     program: Program
     odometry: OdometryParams
     correction: calibration.UMBmarkCorrection
+
+
+def _stepper(c: Context) -> Stepper:
+    stepper = Stepper(vehicle=c.vehicle)
+    stepper.reset()
+    return stepper
 
 
 @pytest.fixture(scope="module")
@@ -908,6 +925,30 @@ API_CASES = [
         t / "nowhere.npz")),
     _api("missing", "Trajectory.from_csv", "nowhere", lambda c, t: type(c.trajectory).from_csv(
         t / "nowhere.csv")),
+    # the step API, twists, ROS parameters, the planner
+    _api("nan", "Stepper.step", "V_L", lambda c, t: _stepper(c).step(NAN, 0.0)),
+    _api("inf", "Stepper.step_twist", "omega must be a finite", lambda c, t: _stepper(
+        c).step_twist(0.0, INF)),
+    _api("actuator", "Stepper.step servo range", "beyond the wheel servo range",
+         lambda c, t: _stepper(c).step(0.0, 20.0)),
+    _api("type", "Stepper.reset pose", "pose must be 3 numbers", lambda c, t: _stepper(
+        c).reset((0.0, 0.0))),
+    _api("type", "Stepper.step str", "V_R", lambda c, t: _stepper(c).step(0.0, "1")),
+    _api("zero", "Stepper control_period", "control_period", lambda c, t: Stepper(
+        vehicle=c.vehicle, control_period=0.0)),
+    _api("missing", "Stepper before reset", "call reset", lambda c, t: Stepper(
+        vehicle=c.vehicle).step(0.0, 0.0)),
+    _api("nan", "Segment.twist", "omega", lambda c, t: Segment.twist(1, NAN, 1, half_width=1.8)),
+    _api("negative", "Segment.twist duration", "duration", lambda c, t: Segment.twist(
+        1, 0, -1, half_width=1.8)),
+    _api("negative", "from_ros separation", "wheel_separation", lambda c, t: VehicleParams.from_ros(
+        wheel_separation=-0.16, wheel_radius=0.033)),
+    _api("zero", "from_ros multiplier", "right_wheel_radius_multiplier",
+         lambda c, t: VehicleParams.from_ros(wheel_separation=0.16, wheel_radius=0.033,
+                                             right_wheel_radius_multiplier=0)),
+    _api("name", "from_ros unknown field", "unknown vehicle field 'mass'",
+         lambda c, t: VehicleParams.from_ros(wheel_separation=0.16, wheel_radius=0.033, mass=1)),
+    _api("zero", "Planner L", "half_width", lambda c, t: Planner(0)),
 ]
 # fmt: on
 
@@ -977,6 +1018,7 @@ def test_every_command_returns_130_with_one_line_on_ctrl_c(command, monkeypatch,
         "paper": ["paper", "--out", "results"],
         "sweep": list(_SWEEP),
         "calibrate": ["calibrate"],
+        "view": ["view", "stadium"],
     }[command]
     before = snapshot(workdir)
     status, out, err = run_cli(argv, capfd)

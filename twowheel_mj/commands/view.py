@@ -74,15 +74,15 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj.vehicle import Vehicle
 
     speed = finite_number("--speed", args.speed, "x real time", minimum=0.0, strict=True)
+    vehicle = Vehicle.build(vehicle_params(args))
+    program, _ = plan_for(args.program, half_width=vehicle.geometry.half_width)
+    check_program(program, vehicle)  # speeds beyond the servos: refused before any window
+    motion = motion_options(args, vehicle)
     if not has_display():
         raise ValueError(
             "no display to open the viewer on (DISPLAY and WAYLAND_DISPLAY are unset); film the "
             f"program offscreen instead: twowheel-mj path {args.program} --video run.mp4"
         )
-    vehicle = Vehicle.build(vehicle_params(args))
-    program, _ = plan_for(args.program, half_width=vehicle.geometry.half_width)
-    check_program(program, vehicle)  # speeds beyond the servos: refused before any window
-    motion = motion_options(args, vehicle)
     profile = profile_program(program, **motion)
     stepper = Stepper(vehicle=vehicle, control_period=args.control_period)
     stepper.reset(program.pose0, speeds=profile.initial_speeds)
