@@ -70,3 +70,97 @@ def distance_to_curve(points: np.ndarray, curve: np.ndarray) -> np.ndarray:
     fraction = np.clip(np.sum(offset * along, axis=2) / length2, 0.0, 1.0)
     nearest = start[None] + fraction[..., None] * along[None]
     return np.min(np.linalg.norm(points[:, None, :] - nearest, axis=2), axis=1)
+
+
+def _visible_texts(texts) -> list:
+    return [text for text in texts if text.get_visible() and text.get_text().strip()]
+
+
+def text_boxes(figure, renderer) -> list[tuple[str, object]]:
+    """(what, pixel box) of every text box and legend the figure draws: its caption and other
+    figure texts, its legends, and each axes' texts (arrows without text left out) and legend."""
+    boxes = [(f"text {t.get_text()[:30]!r}", t.get_window_extent(renderer))
+             for t in _visible_texts(figure.texts)]  # fmt: skip
+    legends = list(figure.legends) + [ax.get_legend() for ax in figure.axes]
+    boxes += [("legend", legend.get_window_extent(renderer)) for legend in legends if legend]
+    for ax in figure.axes:
+        boxes += [(f"text {t.get_text()[:30]!r}", t.get_window_extent(renderer))
+                  for t in _visible_texts(ax.texts)]  # fmt: skip
+    return boxes
+
+
+def label_boxes(figure, renderer) -> list[tuple[str, object]]:
+    """(what, pixel box) of every axis label, title and tick label of every axes."""
+    boxes = []
+    for ax in figure.axes:
+        labels = [ax.xaxis.label, ax.yaxis.label, ax.title, ax._left_title, ax._right_title]
+        for axis in (ax.xaxis, ax.yaxis):  # the drawn ticks: those inside the view
+            low, high = sorted(axis.get_view_interval())
+            ticks = [t for t in axis.get_major_ticks() if low <= t.get_loc() <= high]
+            labels += [tick.label1 for tick in ticks]
+        boxes += [(f"label {t.get_text()!r}", t.get_window_extent(renderer))
+                  for t in _visible_texts(labels)]  # fmt: skip
+    return boxes
+
+
+def data_pixels(ax) -> np.ndarray:
+    """Pixel positions (M, 2) of every vertex of every data line on ``ax`` inside its view."""
+    (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+    points = []
+    for line in ax.get_lines():
+        if line.get_transform() is not ax.transData or not line.get_visible():
+            continue  # axvline, axhline: in axes coordinates
+        data = np.column_stack([line.get_xdata(), line.get_ydata()]).astype(float)
+        inside = (data[:, 0] >= x0) & (data[:, 0] <= x1) & (data[:, 1] >= y0) & (data[:, 1] <= y1)
+        points.append(data[inside])
+    if not points:
+        return np.zeros((0, 2))
+    return ax.transData.transform(np.concatenate(points))
+
+
+def check_no_text_covers(figure) -> int:
+    """No text box or legend of ``figure`` overlaps another, an axis label (x, y, title, ticks)
+    or a data point (a vertex of a line, inside its axes' view). Returns the boxes checked.
+
+    Draws the figure first, so the boxes are those of the saved PNG (same DPI).
+    """
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    boxes, labels = text_boxes(figure, renderer), label_boxes(figure, renderer)
+    for k, (name, box) in enumerate(boxes):
+        for other, label in labels + boxes[k + 1 :]:
+            assert not box.overlaps(label), f"{name} overlaps {other}"
+        for ax in figure.axes:
+            hidden = box.count_contains(data_pixels(ax))  # strictly inside
+            assert not hidden, f"{name} hides {hidden} data points"
+    return len(boxes)
+
+
+def xy_panels(figure) -> list:
+    """The axes of ``figure`` that draw paths in the plane (x and y in metres)."""
+    return [ax for ax in figure.axes if (ax.get_xlabel(), ax.get_ylabel()) == ("x (m)", "y (m)")]
+
+
+def check_direction_and_start(ax) -> int:
+    """``ax`` marks the start (a lone round marker) and carries direction arrows, each running
+    along one of its lines in that line's order (tail and head vertices i < j): an arrow turned
+    round, or one not on any path, fails. Returns the arrows checked."""
+    starts = [
+        line for line in ax.get_lines() if line.get_marker() == "o" and len(line.get_xdata()) == 1
+    ]
+    assert starts, f"{ax.get_title()!r}: no start marker"
+    arrows = [a for a in ax.texts if getattr(a, "arrow_patch", None) is not None]
+    lines = lines_of(ax)
+    moves = any(len(data) > 1 and np.ptp(data, axis=0).max() > 1e-3 for data in lines)
+    assert arrows or not moves, f"{ax.get_title()!r}: no direction arrow"  # a halt has none
+    for arrow in arrows:
+        tail, head = np.asarray(arrow.xyann, float), np.asarray(arrow.xy, float)
+        assert not np.allclose(tail, head), "a zero-length arrow points nowhere"
+        along = False
+        for data in lines:
+            i = np.flatnonzero(np.all(data == tail, axis=1))
+            j = np.flatnonzero(np.all(data == head, axis=1))
+            steps = j[None, :] - i[:, None]  # head after tail, within half the line
+            along |= bool(np.any((steps > 0) & (steps < len(data) / 2)))
+        assert along, f"{ax.get_title()!r}: an arrow at {tail} does not run along a drawn path"
+    return len(arrows)

@@ -4,13 +4,22 @@ physics runs that made them, the figures' data, and the job's failure modes."""
 import contextlib
 import io
 import math
+import re
 from decimal import Decimal
 
 import numpy as np
 import pytest
-from figure_checks import check_lines_finite_and_in_view, covers, distance_to_curve, draws
+from figure_checks import (
+    check_direction_and_start,
+    check_lines_finite_and_in_view,
+    check_no_text_covers,
+    covers,
+    distance_to_curve,
+    draws,
+    xy_panels,
+)
 
-from twowheel_mj import plots, render, report
+from twowheel_mj import kinematics, plots, render, report
 from twowheel_mj.cli import main
 from twowheel_mj.vehicle import Vehicle
 
@@ -197,16 +206,93 @@ def test_bad_out_is_one_line_exit_2(tmp_path, capsys, make):
     assert "--out" in err and err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_no_caption_covers_an_axis_label(paper):
-    # The caption sits under the axes: its box overlaps no x label, tick label or title of any
-    # axes (a fixed 6% reserve lets a three-line caption run over Fig. 2's "x (m)").
+def test_no_text_box_or_legend_covers_a_label_or_a_data_point(paper):
+    # Every figure of the job: captions, legends, region labels, notes. A legend inside Fig. 14's
+    # axes hid the simulated cases at V_R = -5 m/s; region labels sat on (V_R, V_L) = (+-5, 0);
+    # a fixed 6% caption reserve ran over Fig. 2's "x (m)".
+    checked = {name: check_no_text_covers(figure) for name, figure in paper["figures"].items()}
+    assert len(checked) == 8 and all(checked.values()), checked
+
+
+def test_every_xy_panel_shows_the_direction_and_the_start(paper):
+    # The paper is about clockwise against counterclockwise: Fig. 10(a) and (b) are the same
+    # circles run opposite ways, told apart only by their arrows.
+    panels = {name: xy_panels(figure) for name, figure in paper["figures"].items()}
+    assert sum(map(len, panels.values())) == 1 + 3 + 2 + 1 + 2 + 2  # Figs 2, 4, 10, 9, 11, 16, 18
+    for name, axes in panels.items():
+        for ax in axes:
+            assert check_direction_and_start(ax) >= 1, name
+    # Both paths get one arrow per segment that moves (the bow-tie's spins by a wheel).
     for name, figure in paper["figures"].items():
-        figure.canvas.draw()
-        renderer = figure.canvas.get_renderer()
-        caption = figure.texts[-1].get_window_extent(renderer)
-        for ax in figure.axes:
-            labels = [ax.xaxis.label, ax.title, *ax.get_xticklabels()]
-            for label in labels:
-                if label.get_text() and label.get_visible():
-                    box = label.get_window_extent(renderer)
-                    assert not caption.overlaps(box), (name, label.get_text())
+        if name.startswith(("fig16", "fig18")):
+            path = next(p for p in paper["paths"] if p.program.name in name)
+            moving = [s for s in path.program.segments if s.v_left or s.v_right]
+            assert check_direction_and_start(xy_panels(figure)[0]) == len(moving), name
+
+
+def near(text, value):
+    """Whether the printed number ``text`` is ``value`` to the digits it shows (half a unit of
+    its last digit), as `prints` judges a table cell."""
+    half_unit = float(Decimal(1).scaleb(Decimal(text).as_tuple().exponent)) / 2
+    if "e" not in text.lower() and len(text.lstrip("-").replace(".", "").lstrip("0")) <= 3:
+        half_unit = max(half_unit, abs(value) * 5e-3)  # 3 significant digits (.3g)
+    return abs(float(text) - value) <= half_unit * (1 + 1e-9)
+
+
+NUMBER = r"(-?\d+(?:\.\d+)?(?:e-?\d+)?)"
+
+
+def test_captions_state_what_their_figures_draw(paper):
+    # Every number a caption states is computed from the runs it draws: Fig. 11's once said "P
+    # stays at the origin" while P moved 17 cm. Each claim is read back from the caption and
+    # recomputed here from the drawn data (the physics lines the figure holds, by `draws`).
+    half_width = Vehicle.build().geometry.half_width
+    checked = 0
+    for name, figure in paper["figures"].items():
+        caption = figure.caption
+        for stated in re.findall(r"(?<![\w_])L = " + NUMBER + " m", caption):
+            assert float(stated) == half_width, (name, stated)
+            checked += 1
+        panels = xy_panels(figure)
+        drawn = [
+            r
+            for r in paper["cases"]
+            if any(draws(ax, *r.run.physics.pose[:, :2].T) for ax in panels)
+        ]
+        for vl, vr, radius, rate in re.findall(
+            rf"\({NUMBER}, {NUMBER}\): R = {NUMBER} m, omega = {NUMBER} rad/s", caption
+        ):
+            assert any((r.run.v_left, r.run.v_right) == (float(vl), float(vr)) for r in drawn)
+            assert near(radius, kinematics.turning_radius(float(vl), float(vr), half_width))
+            assert near(rate, kinematics.yaw_rate(float(vl), float(vr), half_width))
+            checked += 1
+        for vl, vr, accel, measured, analytic in re.findall(
+            rf"\({NUMBER}, {NUMBER}\) asks {NUMBER} m/s\^2 of the centre of mass and slides: "
+            rf"omega {NUMBER} rad/s measured against {NUMBER}",
+            caption,
+        ):
+            (result,) = [
+                r for r in drawn if (r.run.v_left, r.run.v_right) == (float(vl), float(vr))
+            ]
+            assert near(accel, result.lateral_accel), name
+            assert near(measured, result.steady.yaw_rate_measured), name
+            assert near(analytic, result.steady.yaw_rate_analytic), name
+            checked += 1
+        for stated in re.findall(rf"P stays within {NUMBER} mm of its start", caption):
+            assert drawn, name
+            drift = max(
+                np.linalg.norm(r.run.physics.pose[:, :2] - r.run.physics.pose[0, :2], axis=1).max()
+                for r in drawn
+            )
+            assert near(stated, 1000 * drift), (name, stated, drift)
+            checked += 1
+        for stated in re.findall(rf"ends {NUMBER} mm from the planned end", caption):
+            path = next(p for p in paper["paths"] if p.program.name in name)
+            assert draws(panels[0], *path.program.sample(0.05).pose[:, :2].T)
+            assert near(stated, 1000 * path.closure), (name, stated)
+            checked += 1
+    # L on 9 captions... at least: Fig. 10's and 11's L, Fig. 9's R and slide, 11's drift, two
+    # closures: a claim the job stops making fails here.
+    assert checked >= 8, checked
+    assert "P stays within" in paper["figures"]["fig11_spins.png"].caption
+    assert "slides" in paper["figures"]["fig09_vl7.5.png"].caption

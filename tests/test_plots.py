@@ -7,7 +7,15 @@ import sys
 
 import numpy as np
 import pytest
-from figure_checks import check_lines_finite_and_in_view, covers, distance_to_curve, draws
+from figure_checks import (
+    check_direction_and_start,
+    check_lines_finite_and_in_view,
+    check_no_text_covers,
+    covers,
+    distance_to_curve,
+    draws,
+    xy_panels,
+)
 from PIL import Image
 
 from twowheel_mj import plots
@@ -116,7 +124,8 @@ def test_fig2_draws_each_run_and_its_closed_form(runs, tmp_path):
     (ax,) = figure.axes
     for run in runs:
         check_xy_panel(ax, run, names=("P",), note=False)
-    legend = [text.get_text() for text in ax.get_legend().get_texts()]
+    (legend_box,) = figure.legends
+    legend = [text.get_text() for text in legend_box.get_texts()]
     assert any("stopped" in label for label in legend)  # the run without physics says so
 
 
@@ -150,7 +159,8 @@ def test_motion_type_map_marks_cases_and_draws_the_boundaries(tmp_path):
     figure = plots.motion_type_map([(2.0, 1.0, 3), (7.5, -5.0, 6)], caption="Paper Fig. 14")
     settled(figure, tmp_path / "fig14.png")
     (ax,) = figure.axes
-    labels = [text.get_text() for text in ax.get_legend().get_texts()]
+    (legend,) = figure.legends
+    labels = [text.get_text() for text in legend.get_texts()]
     assert "simulated: planned type" in labels and "simulated: other type" in labels
     # markers at (V_R, V_L): (2, 1) is III as planned; (7.5, -5) is III, measured VI: a miss
     assert draws(ax, [1.0], [2.0]) and draws(ax, [-5.0], [7.5])
@@ -221,3 +231,25 @@ def test_xy_panels_show_the_direction_and_each_reference_in_its_lines_style(runs
         assert arrows, ax.get_title()
         references = [line for line in ax.lines if line.get_linewidth() < 1.0]  # thin: 0.8
         assert {line.get_linestyle() for line in references} == {"-", "--", "-."}, ax.get_title()
+
+
+def test_fig14_hides_no_case_of_the_full_job():
+    # Every case `twowheel-mj paper` marks (not only the quick job's): a legend inside the axes
+    # hid the cases at V_R = -5 m/s, and the region labels sat on (V_R, V_L) = (+-5, 0).
+    from twowheel_mj.report import experiments
+
+    cases = {case for experiment in experiments() for case in experiment.cases}
+    measured = [(vl, vr, int(classify(vl, vr))) for vl, vr in sorted(cases) if abs(vl) <= 8]
+    figure = plots.motion_type_map(measured, caption="Paper Fig. 14")
+    assert check_no_text_covers(figure) == 6  # legend, caption, four region labels
+    (ax,) = figure.axes
+    assert covers(ax, np.array([(vr, vl) for vl, vr, _ in measured]))
+
+
+def test_path_figures_show_each_segments_direction_and_the_start(bowtie_run):
+    program, trajectory = bowtie_run
+    figure = plots.path_figure(program, trajectory, caption="Fig. 18")
+    (path,) = xy_panels(figure)
+    moving = [s for s in program.segments if s.v_left or s.v_right]
+    assert check_direction_and_start(path) == len(moving)  # the spins' on a wheel
+    assert check_no_text_covers(figure) == 2  # the legend and the caption

@@ -55,22 +55,31 @@ REFERENCE = {"color": "black", "linewidth": 0.8, "alpha": 0.55}
 P's, the left wheel's and the right wheel's closed forms can be told apart."""
 
 
-def _direction_arrow(ax, points: np.ndarray, color) -> None:
-    """An arrow along ``points`` (m, shape (N, 2)) a third of the way along: which way it runs
-    (the paper is about clockwise against counter-clockwise)."""
+def _direction_arrow(ax, points: np.ndarray, color, *, at: float = 1 / 3) -> None:
+    """An arrow along ``points`` (m, shape (N, 2)) at fraction ``at`` of its length: which way it
+    runs (the paper is about clockwise against counter-clockwise). Tail and head are two of
+    ``points``, in their order."""
     if len(points) < 3:
         return
     steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
     along = np.concatenate([[0.0], np.cumsum(steps)])
     if along[-1] < 1e-3:
         return  # a spin's P, a pivot's stopped wheel, a halt: no path to point along (1 mm)
-    i = int(np.searchsorted(along, along[-1] / 3))
+    i = int(np.searchsorted(along, along[-1] * at))
     j = min(i + 1, len(points) - 1)
     while j < len(points) - 1 and np.allclose(points[j], points[i]):
         j += 1
     ax.annotate("", xy=points[j], xytext=points[i],
                 arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.2,
                             "mutation_scale": 12})  # fmt: skip
+
+
+START = {"marker": "o", "linestyle": "", "color": P_COLOR, "markersize": 4}
+"""The start marker of x-y panels: where P is at t = 0."""
+
+
+def _start_marker(ax, pose0) -> None:
+    ax.plot([pose0[0]], [pose0[1]], label="start", zorder=5, **START)
 
 
 DPI = 100
@@ -143,7 +152,7 @@ def _xy_panel(ax, run: CaseRun, *, wheels: bool) -> None:
             ax.plot(measured[:, 0], measured[:, 1], STYLES[name], color=color, linewidth=1.6)
         ax.plot(planned[:, 0], planned[:, 1], STYLES[name], **REFERENCE)
         _direction_arrow(ax, planned, color)
-    ax.plot(*plan.pose[0, :2], "o", color=P_COLOR, markersize=4, label="start")
+    _start_marker(ax, plan.pose[0])
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -160,7 +169,8 @@ def _legend_handles(wheels: bool) -> list[Line2D]:
         ]
     handles.append(Line2D([], [], linestyle="-", label="kinematics, eqs 5-7 (thin, light; "
                           "each in its line's style)", **REFERENCE))  # fmt: skip
-    handles.append(Line2D([], [], marker="o", linestyle="", color=P_COLOR, label="start"))
+    handles.append(Line2D([], [], label="start", **START))
+    handles.append(Line2D([], [], color="gray", marker=">", linestyle="", label="direction"))
     return handles
 
 
@@ -182,13 +192,23 @@ def trajectories_p(runs: Sequence[CaseRun], *, caption: str) -> Figure:
         else:
             ax.plot([], [], "-", color=color, label=f"V_L = {run.v_left:g} (stopped)")
         ax.plot(run.plan.x, run.plan.y, **KINEMATIC)
-    ax.plot(0, 0, "ko", markersize=3)
+        _direction_arrow(ax, run.plan.pose[:, :2], color)
+    if runs:
+        _start_marker(ax, runs[0].plan.pose[0])
     ax.plot([], [], label="kinematics", **KINEMATIC)
+    ax.plot([], [], color="gray", marker=">", linestyle="", label="direction")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(True, linewidth=0.3)
-    ax.legend(fontsize=8, loc="best", title=f"V_R = {runs[0].v_right:g} m/s", title_fontsize=8)
+    # Outside the axes: a legend inside would hide part of a path wherever it sat.
+    figure.legend(
+        handles=ax.get_legend_handles_labels()[0],
+        loc="outside right upper",
+        fontsize=8,
+        title=f"V_R = {runs[0].v_right:g} m/s" if runs else None,
+        title_fontsize=8,
+    )
     return _caption(figure, caption)
 
 
@@ -302,15 +322,6 @@ def motion_type_map(
     ax.plot([0, limit], [0, -limit], color="tab:purple", linewidth=3, label="IV CCW self-spin")
     ax.plot([-limit, 0], [limit, 0], color="tab:pink", linewidth=3, label="VI CW self-spin")
     ax.plot(0, 0, "ks", markersize=8, label="V halt")
-    half = limit / 2
-    for number, (x, y) in {
-        1: (half * 1.3, 0),
-        3: (0, half * 1.3),
-        7: (-half * 1.3, 0),
-        9: (0, -half * 1.3),
-    }.items():
-        motion = MotionType(number)
-        ax.text(x, y, f"{motion.roman}\n{motion.description}", ha="center", va="center", fontsize=9)
     matched = [(vr, vl) for vl, vr, got in measured if got == int(classify(vl, vr))]
     missed = [(vr, vl) for vl, vr, got in measured if got != int(classify(vl, vr))]
     if matched:
@@ -331,8 +342,48 @@ def motion_type_map(
     ax.set_xlabel("V_R (m/s)")
     ax.set_ylabel("V_L (m/s)")
     ax.set_aspect("equal")
-    ax.legend(fontsize=7, loc="lower left")
-    return _caption(figure, caption)
+    # Above the axes: inside, wherever it sat, it would hide markers (at V_R = -5 m/s it did).
+    figure.legend(loc="outside upper center", ncol=3, fontsize=7)
+    _caption(figure, caption)
+    labels = []
+    for number, direction in REGION_DIRECTIONS.items():
+        motion = MotionType(number)
+        text = f"{motion.roman}\n{motion.description}"
+        labels.append((ax.text(0, 0, text, ha="center", va="center", fontsize=9), direction))
+    _place_clear_of_points(ax, labels, [*matched, *missed, (0.0, 0.0)], limit)
+    return figure
+
+
+REGION_DIRECTIONS = {1: (1.0, 0.0), 3: (0.0, 1.0), 7: (-1.0, 0.0), 9: (0.0, -1.0)}
+"""The turn types' wedges of Fig 14, each as the unit vector (V_R, V_L) of its bisector."""
+
+MARKER_CLEARANCE_PX = 6.0
+"""A label keeps this far (px) from a marker's centre: the radius of the largest marker (8 pt
+at 100 dpi is 11 px across) plus a pixel."""
+
+
+def _place_clear_of_points(ax, labels, points, limit: float) -> None:
+    """Move each (text, wedge direction) of ``labels`` to the first spot along its wedge whose
+    box holds none of ``points`` ((V_R, V_L), m/s): a label never hides a simulated case.
+
+    The spots go outwards along the bisector, then sideways, staying inside the wedge; the
+    layout is drawn first, so the boxes are the final ones in pixels."""
+    figure = ax.get_figure()
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    pixels = ax.transData.transform(np.asarray(points, dtype=float).reshape(-1, 2))
+    spots = [
+        (along, side)
+        for along in (0.62, 0.5, 0.75, 0.4, 0.85, 0.3)
+        for side in (0.0, 0.12, -0.12, 0.24, -0.24, 0.36, -0.36)
+        if abs(side) < 0.6 * along
+    ]
+    for text, (dx, dy) in labels:
+        for along, side in spots:
+            text.set_position((limit * (along * dx - side * dy), limit * (along * dy + side * dx)))
+            box = text.get_window_extent(renderer).padded(MARKER_CLEARANCE_PX)
+            if not box.count_contains(pixels):
+                break  # else: the last spot tried (no clear one: never with the paper's cases)
 
 
 def path_figure(
@@ -373,6 +424,13 @@ def path_figure(
         ax.plot(points[:, 0], points[:, 1], **KINEMATIC)
     waypoints = program.waypoints()
     ax.plot(waypoints[:, 0], waypoints[:, 1], "k.", markersize=5)
+    for k in range(n_segments):  # which way each segment runs; a spin's by its left wheel
+        in_segment = plan.segment == k
+        moving = plan.pose[in_segment, :2]
+        if len(moving) and np.ptp(moving, axis=0).max() < 1e-3:
+            moving = plan.left[in_segment]
+        _direction_arrow(ax, moving, segment_rgba(k), at=0.5)
+    _start_marker(ax, program.pose0)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -394,8 +452,13 @@ def path_figure(
         Line2D([], [], color="gray", linestyle="-.", label="right wheel"),
         Line2D([], [], color="gray", linestyle="--", label="left wheel"),
         Line2D([], [], label="kinematics", **KINEMATIC),
+        Line2D([], [], label="start", **START),
+        Line2D([], [], color="gray", marker=">", linestyle="", label="direction"),
     ]
-    ax.legend(handles=segment_handles + style_handles, fontsize=7, loc="best", ncol=2)
+    # Outside the axes, on the left: inside it would hide part of the path wherever it sat.
+    figure.legend(
+        handles=segment_handles + style_handles, fontsize=7, loc="outside left upper", ncol=1
+    )
     if physics is None or error:
         ax.text(
             0.02,

@@ -80,16 +80,19 @@ class Experiment:
     duration: float | None = None
 
 
-_LIMIT_NOTE = (
-    "The vehicle's friction limit is mu g (1 - f_c) = {limit:.1f} m/s^2 (half of it is the no-slip "
-    "regime); cases beyond it slide: that is physics, not a bug. The R = -0.36 m cases need "
-    "6.2 m/s^2 at the centre of mass: the wheels slip and the measured R and omega depart from "
-    "the closed form (report.md)."
-)
+SLIDE_REL = 0.05
+"""A case slides, as its caption says, when its measured omega is off the closed form's by more
+than 5%: 70x the no-slip regime's worst (0.07%, test_paper), well below the sliding cases' 10%
+and more (Figs 8-9, R = -0.36 m)."""
 
 
 def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
-    """The figures of Section IV.A and their cases (a reduced set when ``quick``)."""
+    """The figures of Section IV.A and their cases (a reduced set when ``quick``).
+
+    Captions name the facts they state as fields (``{L}``, ``{V_R}``, ``{drift}``...), which
+    `caption_facts` computes from the runs the figure draws: a caption cannot say what the
+    physics did not do.
+    """
     fig2 = (0.0, 2.5, 4.0, 5.0, 6.0, 7.5, 10.0)
     fig4 = (-2.0, -1.0, 0.0, 1.0, 2.0, 3.0)
     if quick:
@@ -99,7 +102,8 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
                 "Fig. 2",
                 "p",
                 tuple((vl, 5.0) for vl in (0.0, 2.5, 5.0)),
-                "Paper Fig. 2 (reduced, --quick): P for V_R = 5 m/s, L = 1.8 m.",
+                "Paper Fig. 2 (reduced, --quick): P for V_R = {V_R} m/s, V_L in {V_L} m/s, "
+                "L = {L} m, {duration} s.",
                 6.0,
             ),
             Experiment(
@@ -107,16 +111,16 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
                 "Fig. 4",
                 "wheels",
                 tuple((2.0, vr) for vr in (-2.0, 0.0, 3.0)),
-                "Paper Fig. 4 (reduced, --quick): V_L = 2 m/s. V_R > V_L turns CCW "
-                "(Lemma 1; paper_notes.md #1).",
+                "Paper Fig. 4 (reduced, --quick): V_L = {V_L} m/s, V_R in {V_R} m/s. V_R > V_L "
+                "turns CCW (Lemma 1; paper_notes.md #1).",
             ),
             Experiment(
                 "fig10_vl0",
                 "Fig. 10",
                 "case",
                 ((0.0, 5.0), (0.0, -5.0)),
-                "Paper Fig. 10: V_L = 0, V_R = +-5 m/s: pivots about the left wheel "
-                "(|R| = L, paper_notes.md #2).",
+                "Paper Fig. 10: V_L = {V_L}, V_R in {V_R} m/s: pivots about the left wheel "
+                "(|R| = L = {L} m, paper_notes.md #2).",
                 STRAIGHT_TIME,
             ),
             Experiment(  # one case that slides: its measured values leave the closed form
@@ -124,9 +128,17 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
                 "Figs. 8-9",
                 "case",
                 ((7.5, -5.0),),
-                "Paper Fig. 9 (reduced, --quick): V_L = 7.5, V_R = -5 m/s, R = -0.36 m: the "
-                "6.2 m/s^2 it asks of the centre of mass is past the inner wheel's grip, and it "
-                "slides.",
+                "Paper Fig. 9 (reduced, --quick): V_L = {V_L}, V_R = {V_R} m/s: {kinematics}. "
+                "{slides}",
+                3.0,
+            ),
+            Experiment(
+                "fig11_spins",
+                "Fig. 11",
+                "case",
+                ((-5.0, 5.0), (5.0, -5.0)),
+                "Paper Fig. 11 (reduced, --quick): self-spins V_R = -V_L in {V_R} m/s: P stays "
+                "within {drift} of its start, the wheels circle it at radius L = {L} m.",
                 3.0,
             ),
         )
@@ -136,11 +148,10 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "Fig. 2",
             "p",
             tuple((vl, 5.0) for vl in fig2),
-            "Paper Fig. 2: motion of P for V_R = 5 m/s and V_L in {0, 2.5, 4, 5, 6, 7.5, 10} m/s, "
-            "L = 1.8 m, 8 s from heading pi/2. V_R > V_L: CCW, V_R < V_L: CW, V_R = V_L: straight "
-            "(Lemmas 1-2). V_L = 10 asks more lateral acceleration than friction gives; "
-            "report.md says what the physics did. Physics starts from rest on ramps that keep "
-            "the wheel-speed ratio, so P is on the closed-form circle from the start; the dotted "
+            "Paper Fig. 2: motion of P for V_R = {V_R} m/s and V_L in {V_L} m/s, L = {L} m, "
+            "{duration} s from heading pi/2. V_R > V_L: CCW, V_R < V_L: CW, V_R = V_L: straight "
+            "(Lemmas 1-2). {stopped} Physics starts from rest on ramps that keep the "
+            "wheel-speed ratio, so P is on the closed-form circle from the start; the dotted "
             "kinematics is that of the commands sent.",
             8.0,
         ),
@@ -149,16 +160,16 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "Fig. 3",
             "wheels",
             tuple((0.0, vr) for vr in (-2.0, -1.0, 0.0, 1.0, 2.0)),
-            "Paper Fig. 3: wheel trajectories for V_L = 0 and V_R in {-2, -1, 0, 1, 2} m/s, "
+            "Paper Fig. 3: wheel trajectories for V_L = {V_L} m/s and V_R in {V_R} m/s, "
             "heading pi/2. V_R != 0 pivots about the stopped left wheel (P on a circle of radius "
-            "L), not a spin as the text says (paper_notes.md #2); V_R = 0 halts.",
+            "L = {L} m), not a spin as the text says (paper_notes.md #2); V_R = 0 halts.",
         ),
         Experiment(
             "fig04_wheels_vl2",
             "Fig. 4",
             "wheels",
             tuple((2.0, vr) for vr in fig4),
-            "Paper Fig. 4: V_L = 2 m/s, V_R in {-2, ..., 3} m/s. V_R > V_L turns "
+            "Paper Fig. 4: V_L = {V_L} m/s, V_R in {V_R} m/s. V_R > V_L turns "
             "counterclockwise (Lemma 1, eq. 15), not clockwise as Section IV.A Case 2 says "
             "(paper_notes.md #1); V_R < 0 gives |R| < L; V_R = -V_L spins clockwise.",
         ),
@@ -167,15 +178,15 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "Fig. 5",
             "time",
             tuple((2.0, vr) for vr in (-2.0, -1.0, 0.0)),
-            "Paper Fig. 5: X-t (a, c, e) and Y-t (b, d, f) of P and both wheels at V_L = 2 m/s, "
-            "V_R = -2, -1, 0 m/s, one full turn each.",
+            "Paper Fig. 5: X-t (a, c, e) and Y-t (b, d, f) of P and both wheels at V_L = {V_L} "
+            "m/s, V_R in {V_R} m/s, one full turn each.",
         ),
         Experiment(
             "fig06_wheels_vl-2",
             "Fig. 6",
             "wheels",
             tuple((-2.0, vr) for vr in (-3.0, -2.0, -1.0, 0.0, 1.0, 2.0)),
-            "Paper Fig. 6: V_L = -2 m/s, V_R in {-3, ..., 2} m/s: the mirror of Fig. 4 "
+            "Paper Fig. 6: V_L = {V_L} m/s, V_R in {V_R} m/s: the mirror of Fig. 4 "
             "(Lemma 1 directions, paper_notes.md #1).",
         ),
         Experiment(
@@ -183,16 +194,15 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "Fig. 7",
             "time",
             tuple((-2.0, vr) for vr in (0.0, 1.0, 2.0)),
-            "Paper Fig. 7: X-t and Y-t at V_L = -2 m/s, V_R = 0, 1, 2 m/s.",
+            "Paper Fig. 7: X-t and Y-t at V_L = {V_L} m/s, V_R in {V_R} m/s.",
         ),
         Experiment(
             "fig08_vl-7.5",
             "Fig. 8",
             "case",
             ((-7.5, 5.0), (-7.5, -5.0)),
-            "Paper Fig. 8: V_L = -7.5 m/s, V_R = +-5 m/s, summary item (i) |V_R| < -V_L. "
-            "R = -0.36 m at omega = 3.47 rad/s and R = -9 m at 0.69 rad/s. "
-            "{limit_note}",
+            "Paper Fig. 8: V_L = {V_L} m/s, V_R in {V_R} m/s, summary item (i) |V_R| < -V_L: "
+            "{kinematics}. {limit_note} {slides}",
             STRAIGHT_TIME,
         ),
         Experiment(
@@ -200,8 +210,8 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "Fig. 9",
             "case",
             ((7.5, 5.0), (7.5, -5.0)),
-            "Paper Fig. 9: V_L = 7.5 m/s, V_R = +-5 m/s, summary item (ii) |V_R| < V_L. "
-            "{limit_note}",
+            "Paper Fig. 9: V_L = {V_L} m/s, V_R in {V_R} m/s, summary item (ii) |V_R| < V_L: "
+            "{kinematics}. {limit_note} {slides}",
             STRAIGHT_TIME,
         ),
         Experiment(
@@ -209,9 +219,9 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "Fig. 10",
             "case",
             ((0.0, 5.0), (0.0, -5.0)),
-            "Paper Fig. 10: V_L = 0, V_R = +-5 m/s, items (iii), (iv): pivots about the stopped "
-            "left wheel (|R| = L, paper_notes.md #2); 'turn left backward' read as centre on the "
-            "left while reversing (paper_notes.md, Table 1).",
+            "Paper Fig. 10: V_L = {V_L}, V_R in {V_R} m/s, items (iii), (iv): pivots about the "
+            "stopped left wheel (|R| = L = {L} m, paper_notes.md #2); 'turn left backward' read "
+            "as centre on the left while reversing (paper_notes.md, Table 1).",
             STRAIGHT_TIME,
         ),
         Experiment(
@@ -219,8 +229,8 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "Fig. 11",
             "case",
             ((-5.0, 5.0), (5.0, -5.0)),
-            "Paper Fig. 11: self-spins V_R = -V_L = +-5 m/s, items (v), (vi): P stays at the "
-            "origin, the wheels circle it at radius L.",
+            "Paper Fig. 11: self-spins V_R = -V_L in {V_R} m/s, items (v), (vi): P stays within "
+            "{drift} of its start, the wheels circle it at radius L = {L} m.",
             STRAIGHT_TIME,
         ),
         Experiment(
@@ -228,11 +238,74 @@ def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
             "Fig. 12",
             "case",
             ((5.0, 5.0), (-5.0, -5.0)),
-            "Paper Fig. 12: straight runs V_R = V_L = +-5 m/s from heading pi/2, items (vii), "
+            "Paper Fig. 12: straight runs V_R = V_L in {V_R} m/s from heading pi/2, items (vii), "
             "(viii): along +y and -y.",
             STRAIGHT_TIME,
         ),
     )
+
+
+def _speed_set(values: Sequence[float | str]) -> str:
+    """'5' for one value, '{-2, 0, 3}' for several (in the given order, each once)."""
+    distinct = [v if isinstance(v, str) else f"{v:g}" for v in dict.fromkeys(values)]
+    return distinct[0] if len(distinct) == 1 else "{" + ", ".join(distinct) + "}"
+
+
+def caption_facts(
+    results: Sequence[CaseResult], geometry, durations: Sequence[float]
+) -> dict[str, str]:
+    """The facts a case figure's caption may state, computed from the runs it draws.
+
+    Keys: ``V_L``, ``V_R`` (the speeds, m/s), ``L`` (m), ``duration`` (the cases' command
+    time, ``durations``, s),
+    ``kinematics`` (R and omega of the closed form per case), ``drift`` (how far the measured P
+    strays from its start, the farthest of the cases), ``slides`` (each case whose measured
+    omega is off the closed form by more than `SLIDE_REL`, with both), ``stopped`` (each case
+    the physics could not finish, with the acceleration it asked), ``limit_note``.
+    """
+    half_width, limit = geometry.half_width, geometry.lateral_accel_limit
+    runs = [result.run for result in results]
+    kinematics_text = "; ".join(
+        f"({run.v_left:g}, {run.v_right:g}): R = {_num(_radius(run, half_width), 2)} m, omega = "
+        f"{float(kinematics.yaw_rate(run.v_left, run.v_right, half_width)):.3g} rad/s"
+        for run in runs
+    )
+    drifts = [
+        float(np.max(np.linalg.norm(run.physics.pose[:, :2] - run.physics.pose[0, :2], axis=1)))
+        for run in runs
+        if run.physics is not None
+    ]
+    slides = []
+    for result in results:
+        steady, run = result.steady, result.run
+        if steady is None or steady.yaw_rate_analytic == 0:
+            continue
+        if abs(steady.yaw_rate_measured / steady.yaw_rate_analytic - 1) > SLIDE_REL:
+            slides.append(
+                f"({run.v_left:g}, {run.v_right:g}) asks {result.lateral_accel:.2f} m/s^2 of the "
+                f"centre of mass and slides: omega {steady.yaw_rate_measured:.3g} rad/s "
+                f"measured against {steady.yaw_rate_analytic:.3g}."
+            )
+    stopped = [
+        f"V_L = {r.run.v_left:g} asks {r.lateral_accel:.1f} m/s^2 of the centre of mass, more "
+        f"than the friction limit {limit:.1f}: the physics stopped (report.md)."
+        for r in results
+        if r.run.error
+    ]
+    return {
+        "V_L": _speed_set([run.v_left for run in runs]),
+        "V_R": _speed_set([run.v_right for run in runs]),
+        "L": f"{half_width:g}",
+        "duration": _speed_set(durations),
+        "kinematics": kinematics_text,
+        "drift": f"{1000 * max(drifts):.2g} mm" if drifts else "- (no physics)",
+        "slides": " ".join(slides) or "No case slides (measured omega within 5% of eq. 15).",
+        "stopped": " ".join(stopped),
+        "limit_note": (
+            f"The vehicle's friction limit is mu g (1 - f_c) = {limit:.1f} m/s^2, its no-slip "
+            f"regime up to {0.5 * limit:.1f}."
+        ),
+    }
 
 
 @dataclasses.dataclass(frozen=True)
@@ -384,24 +457,24 @@ def _write_paper(
     started = time.perf_counter()
     vehicle = Vehicle.build()
     geometry = vehicle.geometry
-    limit = geometry.lateral_accel_limit
     figures: list[tuple[str, str]] = []
     cases: list[CaseResult] = []
     runs: dict[tuple[float, float, float | None], CaseResult] = {}
 
     for experiment in experiments(quick=quick):
         t0 = time.perf_counter()
-        results = []
+        results, durations = [], []
         for v_left, v_right in experiment.cases:
             duration = _duration(v_left, v_right, geometry.half_width, experiment.duration)
             key = (v_left, v_right, duration)
+            durations.append(duration)
             if key not in runs:
                 runs[key] = run_case(
                     vehicle, v_left, v_right, duration, experiment=experiment.figure
                 )
                 cases.append(runs[key])
             results.append(runs[key])
-        caption = experiment.caption.replace("{limit_note}", _LIMIT_NOTE.format(limit=limit))
+        caption = experiment.caption.format_map(caption_facts(results, geometry, durations))
         figure = _draw(experiment.kind, [r.run for r in results], caption)
         name = f"{experiment.name}.png"
         plots.save(figure, folder / name)
@@ -434,7 +507,7 @@ def _write_paper(
         t0 = time.perf_counter()
         program = resolve_program(name, half_width=geometry.half_width)
         result = run_path(vehicle, program)
-        caption = _path_caption(name, number)
+        caption = _path_caption(program, result, number)
         png = f"fig{number}_{name}.png"
         plots.save(
             plots.path_figure(program, result.trajectory, caption=caption, error=result.error),
@@ -478,18 +551,53 @@ def _draw(kind: str, runs: Sequence[analysis.CaseRun], caption: str):
     return drawers[kind](runs, caption=caption)
 
 
-def _path_caption(name: str, number: str) -> str:
-    if name == "stadium":
+def _pi_multiple(angle: float) -> str:
+    """An angle (rad) as the paper writes it: 'pi/4', '3pi/4', '0' (to the nearest pi/12)."""
+    twelfths = round(abs(angle) / (math.pi / 12))
+    if twelfths == 0:
+        return "0"
+    whole = math.gcd(twelfths, 12)
+    top, bottom = twelfths // whole, 12 // whole
+    text = ("" if top == 1 else str(top)) + "pi" + ("" if bottom == 1 else f"/{bottom}")
+    return ("-" if angle < 0 else "") + text
+
+
+def _path_caption(program: Program, result: PathResult, number: str) -> str:
+    """The caption of a path figure, its numbers taken from the program and the run drawn."""
+    half_width = program.half_width
+    moving = [s for s in program.segments if s.motion_type is not MotionType.V]
+    turns = [s for s in moving if s.motion_type not in (MotionType.II, MotionType.VIII)]
+    straights = [s for s in moving if s.motion_type in (MotionType.II, MotionType.VIII)]
+    heading = _pi_multiple(program.pose0[2])
+    closure = (
+        "the physics stopped"
+        if result.error
+        else f"the measured P ends {1000 * result.closure:.2g} mm from the planned end"
+    )
+    straight_speed = _speed_set([s.center_speed() for s in straights])
+    if program.name == "stadium":
+        (turn_speeds,) = {(s.v_left, s.v_right) for s in turns}
+        radius = float(kinematics.turning_radius(*turn_speeds, half_width))
+        swept = _speed_set([_pi_multiple(abs(s.yaw_rate(half_width)) * s.duration) for s in turns])
         return (
-            "Paper Fig. 16: Example 1, two semicircles (V_L = 2, V_R = 1, R = -5.4 m) joined by "
-            "straights at 1 m/s, from heading 0; (a) trajectory by segment, P solid, right wheel "
-            "dash-dot, left wheel dashed, kinematics dotted; (b) X-t, Y-t of P. Step (v) read as "
-            "'forwards to (0, 0)' and (vi) 'halts at (0, 0)' (paper_notes.md #3)."
+            f"Paper Fig. {number}: Example 1, {len(turns)} turns of {swept} rad "
+            f"(V_L = {turn_speeds[0]:g}, "
+            f"V_R = {turn_speeds[1]:g} m/s, R = {radius:.3g} m) joined by straights at "
+            f"{straight_speed} m/s, from heading {heading}; {closure}. (a) trajectory by "
+            "segment, P solid, right wheel dash-dot, left wheel dashed, kinematics dotted, an "
+            "arrow per segment; (b) X-t, Y-t of P. Step (v) read as 'forwards to (0, 0)' and "
+            "(vi) 'halts at (0, 0)' (paper_notes.md #3)."
         )
+    spins = [s for s in turns if s.motion_type in (MotionType.IV, MotionType.VI)]
+    angles = _speed_set([_pi_multiple(abs(s.yaw_rate(half_width)) * s.duration) for s in spins])
+    clockwise = sum(s.motion_type is MotionType.VI for s in spins)
     return (
-        f"Paper Fig. {number}: Example 2, the bow-tie '8' with four 3pi/4 self-spins, from "
-        "heading pi/4; (a) by segment, (b) X-t, Y-t of P. Step (v) runs through the origin to "
-        "(-5, 5), not to (-5, -5) as printed (paper_notes.md #4)."
+        f"Paper Fig. {number}: Example 2, the bow-tie '8' with {len(spins)} self-spins of "
+        f"{angles} rad ({clockwise} clockwise, {len(spins) - clockwise} counterclockwise) "
+        f"between straights at {straight_speed} m/s, from heading {heading}; "
+        f"{closure}. (a) by segment, an arrow per segment (a spin's on its left wheel); (b) "
+        "X-t, Y-t of P. Step (v) runs through the origin to (-5, 5), not to (-5, -5) as printed "
+        "(paper_notes.md #4)."
     )
 
 
