@@ -16,7 +16,7 @@ from twowheel_mj.motion import MotionType
 from twowheel_mj.programs import stadium
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import simulate
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 SMALL = render.VideoOptions(width=160, height=96, fps=10, speed=4.0, camera="top")
 
@@ -71,9 +71,12 @@ def test_frames_are_not_blank_and_show_the_chassis(gl, vehicle, drive):
     plain = dataclasses.replace(SMALL, trails=False, overlay=False)
     with render.VideoRenderer(trajectory, vehicle, program=program, options=plain) as renderer:
         with_vehicle = renderer.frame(0.0).astype(float)
-    # The same view with the vehicle moved 100 m away: the empty scene.
+        camera = renderer.top_position
+    # The same view with the vehicle moved 100 m away: the empty scene (the top camera held
+    # where it was: it would follow the run).
     far = dataclasses.replace(trajectory, pose=trajectory.pose + np.array([100.0, 0.0, 0.0]))
     with render.VideoRenderer(far, vehicle, options=plain) as renderer:
+        renderer.top_position = camera
         empty = renderer.frame(0.0).astype(float)
     assert with_vehicle.shape == (96, 160, 3)
     assert with_vehicle.std() > 5.0  # not a blank frame
@@ -193,3 +196,90 @@ def test_bad_video_options_exit_2_in_one_line(extra, match, tmp_path, capsys, mo
     err = capsys.readouterr().err
     assert match in err and err.count("\n") == 1 and "Traceback" not in err
     assert list(Path(tmp_path).iterdir()) == []
+
+
+@pytest.fixture(scope="module")
+def small_square():
+    """A 2 m square (four straights, three quarter spins) on the indoor robot (L = 8 cm): the
+    run a fixed 26 m top view showed as a speck."""
+    robot = Vehicle.build(VehicleParams.indoor())
+    length = robot.geometry.half_width
+    turn = Segment.spin(angle_deg=-90, wheel_speed=0.2, half_width=length)
+    legs = [Segment.straight(2.0, speed=0.2)]
+    for _ in range(3):
+        legs += [turn, Segment.straight(2.0, speed=0.2)]
+    program = Program(tuple(legs), half_width=length)
+    return robot, program, simulate(program, vehicle=robot, record_every=25)
+
+
+FRAMED = render.VideoOptions(width=320, height=180, fps=10, speed=4.0, camera="top")
+
+
+def _frames(robot, program, trajectory, options, t):
+    """The frame at ``t`` with everything drawn, and the bare one (no trails, no overlay)."""
+    bare = dataclasses.replace(options, trails=False, overlay=False)
+    with render.VideoRenderer(trajectory, robot, program=program, options=bare) as renderer:
+        plain = renderer.frame(t).astype(int)
+    with render.VideoRenderer(trajectory, robot, program=program, options=options) as renderer:
+        return renderer, renderer.frame(t).astype(int), plain
+
+
+def test_top_view_frames_the_run_and_its_scale_bar_is_true(gl, small_square):
+    robot, program, trajectory = small_square
+    end = float(trajectory.t[-1])
+    plain_trails = dataclasses.replace(FRAMED, overlay=False)
+    _, trails, bare = _frames(robot, program, trajectory, plain_trails, end)
+    changed = np.abs(trails - bare).sum(axis=2) > 40
+    rows, columns = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+    extent_px = np.array([np.ptp(columns), np.ptp(rows)]) + 1
+    # The run fills the frame: its trails span most of the limiting side (measured 0.80 of the
+    # height); a fixed 26 m view gave them 14 px of 180.
+    assert extent_px[1] > 0.6 * FRAMED.height, extent_px
+    # The floor's scale, measured: the run's extent in metres (P and both wheels) over its
+    # trails' extent in pixels, less the wheel trails' 2 px width (measured 0.01586 and
+    # 0.01578 m/px across and up; the renderer's own figure is 0.01579).
+    extent_m = np.ptp(
+        np.concatenate([trajectory.pose[:, :2], trajectory.left, trajectory.right]), axis=0
+    )
+    true_scale = extent_m / (extent_px - 2)
+    assert true_scale[0] == pytest.approx(true_scale[1], rel=0.02)  # square pixels: top down
+    true_scale = float(np.mean(true_scale))
+    # The scale bar: a white bar, bottom left, as long as its label says on that scale.
+    renderer, drawn, plain = _frames(robot, program, trajectory, FRAMED, end)
+    left, top, right, bottom = renderer.scale_bar_box()
+    white = np.all(drawn[top:bottom, left:right] >= 250, axis=2)
+    runs = [np.diff(np.flatnonzero(np.diff(np.r_[0, row, 0]))).max(initial=0) for row in white]
+    bar_px = max(runs[len(runs) // 2 :])  # the bar's rows: the lower half of the box
+    assert bar_px == renderer.scale_bar_pixels()
+    assert renderer.scale_bar_metres() == 1.0  # 1, 2 or 5 x 10^k m: 20% of the 5 m across
+    # 3%: a pixel of the 63 px bar is 1.6%, and the trails' ends as much again.
+    assert bar_px * true_scale == pytest.approx(renderer.scale_bar_metres(), rel=0.03)
+    # The track camera's perspective has no one scale: no bar.
+    with render.VideoRenderer(trajectory, robot, options=SMALL_TRACK) as tracking:
+        assert tracking.scale_bar_box() is None and tracking.metres_per_pixel is None
+
+
+SMALL_TRACK = dataclasses.replace(SMALL, camera="track")
+
+
+def test_frames_carry_a_legend_of_the_trails_in_their_patterns(gl, small_square):
+    robot, program, trajectory = small_square
+    renderer, drawn, plain = _frames(robot, program, trajectory, FRAMED, 10.0)
+    assert [label for label, _, _ in render.LEGEND_ENTRIES] == [
+        "P", "right wheel", "left wheel", "plan of P"
+    ]  # fmt: skip
+    left, top, right, bottom = renderer.legend_box()
+    box = drawn[top:bottom, left:right]
+    assert np.abs(box - plain[top:bottom, left:right]).sum(axis=2).astype(bool).mean() > 0.9
+    # Each entry's sample line, in its trail's pattern: P solid, the wheels broken (dashed,
+    # dash-dot), the plan faint. The sample lines are the rows of grey runs left of the text.
+    size = renderer._font_size()
+    samples = box[:, 6 : 6 + 3 * size]
+    lit = samples.max(axis=2) > 90
+    lines = [row for row in range(len(lit)) if lit[row].mean() > 0.3]
+    groups = np.split(np.array(lines), np.flatnonzero(np.diff(lines) > 1) + 1)
+    assert len(groups) == len(render.LEGEND_ENTRIES)
+    middle = [lit[int(np.median(g))] for g in groups]
+    breaks = [int(np.sum(np.diff(row.astype(int)) != 0)) for row in middle]
+    assert breaks[0] == 0 and breaks[3] == 0 and breaks[1] > 0 and breaks[2] > 0, breaks
+    assert samples[groups[3]].max() < samples[groups[0]].max()  # the plan fainter than P

@@ -4,8 +4,9 @@ A frame is the MuJoCo scene (``models/scene.xml``) posed from one trajectory sam
 geoms drawn into the ``MjvScene``: the trails of P (solid), the right wheel (dash-dot) and the
 left wheel (dashed), coloured per segment as in the paper's Figs 16 and 18; the planned kinematic
 path of P as a faint guide; the ball caster (its geom is in the hidden collision group 3). A text
-box (time, segment, motion type, commanded V_L and V_R) is drawn into the pixels with Pillow,
-since ``mujoco.Renderer`` has no overlay API.
+box (time, segment, motion type, commanded V_L and V_R), a legend of the trails and, on the top
+view, a scale bar in metres are drawn into the pixels with Pillow, since ``mujoco.Renderer`` has
+no overlay API. The ``top`` camera is moved over each run, high enough to frame all of it.
 
 OpenGL backend: importing this module calls `twowheel_mj._gl.select_gl_backend` (``MUJOCO_GL=egl``
 before mujoco's first import unless the user chose one), and `open_renderer` calls
@@ -59,8 +60,8 @@ __all__ = [
 ]
 
 CAMERAS = ("track", "top")
-"""Cameras of ``models/scene.xml``: ``track`` follows the vehicle, ``top`` looks down on the
-origin (a ~26 m square)."""
+"""Cameras of ``models/scene.xml``: ``track`` follows the vehicle; ``top`` looks straight down,
+moved over each run high enough to frame its whole extent (`VideoRenderer.top_position`)."""
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -78,6 +79,21 @@ DASH_DOT = ((0.45, 0.2), (0.1, 0.2))
 
 GUIDE_RGBA = (1.0, 1.0, 1.0, 0.45)
 """The planned kinematic path of P: a faint white line."""
+
+FRAME_MARGIN = 0.08
+"""The `top` camera leaves this fraction of the program's extent free on each side."""
+
+SCALE_BAR_FRACTION = 0.2
+"""The scale bar is the longest 1, 2 or 5 x 10^k m that fits in this fraction of the width."""
+
+LEGEND_ENTRIES = (
+    ("P", None, 255),
+    ("right wheel", DASH_DOT, 255),
+    ("left wheel", DASH, 255),
+    ("plan of P", None, int(255 * GUIDE_RGBA[3])),
+)
+"""The legend of the trails drawn in each frame: (label, pattern, grey level of the sample
+line); the trails' colour is their segment's."""
 
 _DYNAMIC_SLOTS = 4  # scene slots rewritten every frame: the caster, one piece per trail
 _ZERO3 = np.zeros(3)
@@ -160,10 +176,12 @@ class VideoOptions:
       height: frame height (px), even, at most 1080.
       fps: video frames per second.
       speed: playback speed, simulated seconds per video second (4: a 4x time-lapse).
-      camera: 'track' (follows the vehicle) or 'top' (looks down on the origin).
+      camera: 'track' (follows the vehicle) or 'top' (looks straight down on the whole run,
+        framed to its extent, with a scale bar in metres).
       duration: simulated seconds to render from t = 0 (s); None renders the whole run.
       trails: draw the trails and the planned path.
-      overlay: draw the text box (time, segment, motion type, V_L, V_R).
+      overlay: draw the text box (time, segment, motion type, V_L, V_R), the legend of the
+        trails (with ``trails``) and, on the top view, the scale bar.
     """
 
     width: int = 640
@@ -374,6 +392,15 @@ class VideoRenderer:
         self._camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, options.camera)
         if self._camera < 0:
             raise ValueError(f"camera {options.camera!r} is not in the model")
+        self.top_position: np.ndarray | None = None
+        """Where the `top` camera is put (m): over the middle of the run, high enough that the
+        whole run fits the frame (None for the other cameras)."""
+        self.metres_per_pixel: float | None = None
+        """Size of a pixel on the floor (m): the top view looks straight down, so it is the
+        same over the whole frame (None for the perspective `track` camera)."""
+        if options.camera == "top":
+            fovy = math.radians(float(model.cam_fovy[self._camera]))
+            self.top_position, self.metres_per_pixel = self._frame_extent(fovy)
         self._base = -1  # ngeom that mjv_updateScene produced when the trails were written
         self._caster = vehicle.index.caster_geom
         wheel_radius = trajectory.wheel_radius
@@ -383,6 +410,35 @@ class VideoRenderer:
             len(program.segments) if program is not None else int(trajectory.segment.max()) + 1
         )
         self._font = _font(max(11, options.height // 28)) if options.overlay else None
+
+    def _frame_extent(self, fovy: float) -> tuple[np.ndarray, float]:
+        """Camera position (m) and metres per pixel at the floor for a top view with vertical
+        field of view ``fovy`` (rad) that holds every point of the run, the wheels and the plan,
+        with the vehicle's size and `FRAME_MARGIN` around them."""
+        tr = self.trajectory
+        points = [tr.pose[:, :2], tr.left, tr.right]
+        if self.program is not None:
+            plan = self.program.sample(0.05)
+            points += [plan.pose[:, :2], plan.left, plan.right]
+        points = np.concatenate(points)
+        low, high = points.min(axis=0), points.max(axis=0)
+        body = 2.0 * (tr.half_width + tr.wheel_radius)  # room for the chassis around the wheels
+        span = np.maximum(high - low, 2.0 * body) * (1 + 2 * FRAME_MARGIN) + body
+        width, height = self.options.width, self.options.height
+        metres_per_pixel = float(max(span[0] / width, span[1] / height))
+        # Pinhole: the floor's visible height is 2 h tan(fovy / 2) at height h over it.
+        above = metres_per_pixel * height / (2.0 * math.tan(fovy / 2)) + TRAIL_HEIGHT
+        centre = 0.5 * (low + high)
+        return np.array([centre[0], centre[1], above]), metres_per_pixel
+
+    def scale_bar_metres(self) -> float | None:
+        """Length of the scale bar (m): 1, 2 or 5 x 10^k, the longest within
+        `SCALE_BAR_FRACTION` of the frame's width (None without a top view)."""
+        if self.metres_per_pixel is None:
+            return None
+        room = SCALE_BAR_FRACTION * self.options.width * self.metres_per_pixel
+        power = 10.0 ** math.floor(math.log10(room))
+        return max(step * power for step in (1.0, 2.0, 5.0) if step * power <= room)
 
     # Building the static geometry ----------------------------------------------------------
 
@@ -425,6 +481,8 @@ class VideoRenderer:
         mujoco.mj_kinematics(self._model, data)
         mujoco.mj_comPos(self._model, data)  # subtree centres of mass, for the tracking camera
         mujoco.mj_camlight(self._model, data)  # camera and light poses
+        if self.top_position is not None:  # the top camera, moved over this run (world-fixed)
+            data.cam_xpos[self._camera] = self.top_position
 
     def _write_static(self, base: int) -> None:
         """Write the guide and every trail piece into the slots after the dynamic ones."""
@@ -485,6 +543,9 @@ class VideoRenderer:
         image = renderer.render()
         if self._font is not None:
             self._overlay(image, i)
+            if self.options.trails:
+                self._legend(image)
+            self._scale_bar(image)
         return image
 
     def frames(self, times: np.ndarray | None = None) -> Iterator[np.ndarray]:
@@ -521,6 +582,87 @@ class VideoRenderer:
         draw = ImageDraw.Draw(patch)
         for k, text in enumerate(lines):
             draw.text((pad, pad + k * step), text, fill=(255, 255, 255), font=font)
+        region[...] = np.asarray(patch)
+
+    def legend_box(self) -> tuple[int, int, int, int]:
+        """Pixel box (left, top, right, bottom) of the trail legend: the bottom-right corner."""
+        size = self._font_size()
+        pad, step = 6, int(size * 1.3)
+        sample = 3 * size
+        text = int(size * 0.62 * max(len(label) for label, _, _ in LEGEND_ENTRIES))
+        width = min(self.options.width, sample + text + 3 * pad)
+        height = min(self.options.height, step * len(LEGEND_ENTRIES) + 2 * pad)
+        return (self.options.width - width, self.options.height - height, *self.frame_size())
+
+    def scale_bar_box(self) -> tuple[int, int, int, int] | None:
+        """Pixel box (left, top, right, bottom) of the scale bar and its label, bottom left
+        (None without a top view). The bar itself is its bottom row band, `scale_bar_pixels`
+        long."""
+        metres = self.scale_bar_metres()
+        if metres is None:
+            return None
+        size = self._font_size()
+        pad = 6
+        length = self.scale_bar_pixels()
+        height = int(size * 1.3) + 3 * pad
+        bottom = self.options.height
+        return (0, bottom - height, min(self.options.width, length + 2 * pad), bottom)
+
+    def scale_bar_pixels(self) -> int:
+        """The scale bar's length (px): `scale_bar_metres` / `metres_per_pixel`, rounded."""
+        metres = self.scale_bar_metres()
+        return 0 if metres is None else round(metres / self.metres_per_pixel)
+
+    def frame_size(self) -> tuple[int, int]:
+        return (self.options.width, self.options.height)
+
+    def _font_size(self) -> int:
+        font = self._font
+        return font.size if hasattr(font, "size") else 11
+
+    def _legend(self, image: np.ndarray) -> None:
+        """What each trail is, bottom right: a sample of its line pattern and its name."""
+        from PIL import Image, ImageDraw
+
+        left, top, right, bottom = self.legend_box()
+        size = self._font_size()
+        pad, step = 6, int(size * 1.3)
+        sample = 3 * size
+        region = image[top:bottom, left:right]
+        region[...] = (region * 0.35).astype(np.uint8)
+        patch = Image.fromarray(region)
+        draw = ImageDraw.Draw(patch)
+        metres_per_px = 0.45 / (sample / 2)  # a dash of the trail as half the sample line
+        for k, (label, pattern, grey) in enumerate(LEGEND_ENTRIES):
+            y = pad + k * step + step // 2
+            along = np.arange(sample) * metres_per_px
+            on = _on(along, pattern)
+            for x in np.flatnonzero(on):
+                draw.line([(pad + x, y - 1), (pad + x, y + 1)], fill=(grey, grey, grey))
+            draw.text((2 * pad + sample, pad + k * step), label, fill=(255, 255, 255),
+                      font=self._font)  # fmt: skip
+        region[...] = np.asarray(patch)
+
+    def _scale_bar(self, image: np.ndarray) -> None:
+        """A white bar of `scale_bar_metres` on the floor's scale, its length written above it,
+        bottom left (top view only: the track camera's perspective has no single scale)."""
+        from PIL import Image, ImageDraw
+
+        box = self.scale_bar_box()
+        if box is None:
+            return
+        left, top, right, bottom = box
+        pad, length = 6, self.scale_bar_pixels()
+        region = image[top:bottom, left:right]
+        region[...] = (region * 0.35).astype(np.uint8)
+        patch = Image.fromarray(region)
+        draw = ImageDraw.Draw(patch)
+        y = region.shape[0] - pad - 2
+        draw.rectangle([(pad, y - 1), (pad + length - 1, y + 1)], fill=(255, 255, 255))
+        for x in (pad, pad + length - 1):  # end ticks
+            draw.line([(x, y - 4), (x, y + 1)], fill=(255, 255, 255))
+        draw.text((pad, pad), f"{self.scale_bar_metres():g} m", fill=(255, 255, 255),
+                  font=self._font)  # fmt: skip
         region[...] = np.asarray(patch)
 
     def close(self) -> None:

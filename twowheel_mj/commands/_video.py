@@ -40,7 +40,13 @@ def add_video_options(parser: argparse.ArgumentParser) -> None:
         default=defaults.speed,
         help=f"playback speed, simulated s per video s (default {defaults.speed:g}: time-lapse)",
     )
-    group.add_argument("--camera", choices=CAMERAS, default=defaults.camera, help="camera")
+    group.add_argument(
+        "--camera",
+        choices=CAMERAS,
+        default=defaults.camera,
+        help="track: follows the vehicle; top: the whole run from above, with a scale bar "
+        f"(default {defaults.camera})",
+    )
     group.add_argument(
         "--video-duration",
         type=float,
