@@ -296,3 +296,35 @@ def test_captions_state_what_their_figures_draw(paper):
     assert checked >= 8, checked
     assert "P stays within" in paper["figures"]["fig11_spins.png"].caption
     assert "slides" in paper["figures"]["fig09_vl7.5.png"].caption
+
+
+def test_report_sets_every_figure_beside_the_papers_description(paper):
+    text = (paper["out"] / "report.md").read_text()
+    section = text.split("## Beside the paper (Section IV)", 1)[1].split("\n## ", 1)[0]
+    lines = {line.split("]", 1)[0][3:]: line for line in section.splitlines() if line[:3] == "- ["}
+    assert set(lines) == set(paper["figures"])
+    for name, line in lines.items():
+        says, rest = line.split(" Paper: ", 1)[1].split(" Ours: ", 1)
+        ours, differs = rest.split(" Where they differ: ", 1)
+        assert says and ours and differs, name
+    # "Ours" is measured: each case of a figure with its measured type, the planned one beside
+    # it where sliding changed it, and the closed form's omega where the measured is 5% off.
+    for result in paper["cases"]:
+        run = result.run
+        planned = report.classify(run.v_left, run.v_right)
+        shown = report.MotionType(result.measured_type).roman
+        head = f"({run.v_left:g}, {run.v_right:g}) type {shown}"
+        if result.measured_type != planned.value:
+            head += f" (planned {planned.roman})"
+        owners = [line for line in lines.values() if head in line]
+        assert owners, head
+        steady = result.steady
+        closed_form = steady.yaw_rate_analytic
+        off = closed_form != 0 and abs(steady.yaw_rate_measured / closed_form - 1) > 0.05
+        assert off == (f"(closed form {closed_form:.3g})" in owners[0]), head
+    sliding = lines["fig09_vl7.5.png"]
+    assert "closed form" in sliding.split(" Ours: ")[1].split(" Where")[0]
+    for path in paper["paths"]:
+        line = next(v for k, v in lines.items() if path.program.name in k)
+        assert f"P ends {1000 * path.closure:.2g} mm from the planned end" in line
+    assert "/work" not in text and "../shared" not in text

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from twowheel_mj import analysis, kinematics, outputs, plots, render
+from twowheel_mj.beside_paper import SLIDE_REL, beside_the_paper, cases_shown, path_shown
 from twowheel_mj.motion import MotionType, classify, classify_array
 from twowheel_mj.programs import BUILTIN_PROGRAMS, resolve_program
 from twowheel_mj.segments import Program, Segment
@@ -78,12 +79,6 @@ class Experiment:
     cases: tuple[tuple[float, float], ...]
     caption: str
     duration: float | None = None
-
-
-SLIDE_REL = 0.05
-"""A case slides, as its caption says, when its measured omega is off the closed form's by more
-than 5%: 70x the no-slip regime's worst (0.07%, test_paper), well below the sliding cases' 10%
-and more (Figs 8-9, R = -0.36 m)."""
 
 
 def experiments(*, quick: bool = False) -> tuple[Experiment, ...]:
@@ -457,7 +452,7 @@ def _write_paper(
     started = time.perf_counter()
     vehicle = Vehicle.build()
     geometry = vehicle.geometry
-    figures: list[tuple[str, str]] = []
+    figures: list[tuple[str, str, str]] = []  # file, caption, beside the paper
     cases: list[CaseResult] = []
     runs: dict[tuple[float, float, float | None], CaseResult] = {}
 
@@ -478,7 +473,7 @@ def _write_paper(
         figure = _draw(experiment.kind, [r.run for r in results], caption)
         name = f"{experiment.name}.png"
         plots.save(figure, folder / name)
-        figures.append((name, caption))
+        figures.append((name, caption, beside_the_paper(name, cases_shown(results))))
         stopped = sum(1 for r in results if r.run.error)
         say(
             f"{experiment.figure:<8} {len(results)} cases"
@@ -496,7 +491,13 @@ def _write_paper(
         f"omega with tolerance {MEASURED_TYPE_TOL} m/s."
     )
     plots.save(plots.motion_type_map(measured, caption=caption), folder / "fig14_motion_types.png")
-    figures.append(("fig14_motion_types.png", caption))
+    missed = [(vl, vr) for vl, vr, got in measured if got != int(classify(vl, vr))]
+    shown = f"{len(measured) - len(missed)} of {len(measured)} simulated cases showed their " + (
+        "planned type."
+        if not missed
+        else "planned type; not " + ", ".join(f"({vl:g}, {vr:g})" for vl, vr in missed) + "."
+    )
+    figures.append(("fig14_motion_types.png", caption, beside_the_paper("fig14", shown)))
     say(
         f"Fig. 14  {len(measured)} cases classified -> fig14_motion_types.png "
         f"({time.perf_counter() - t0:.1f} s)"
@@ -513,7 +514,7 @@ def _write_paper(
             plots.path_figure(program, result.trajectory, caption=caption, error=result.error),
             folder / png,
         )
-        figures.append((png, caption))
+        figures.append((png, caption, beside_the_paper(png, path_shown(result))))
         video = None
         if videos and result.trajectory is not None:
             video = folder / f"{name}.mp4"
@@ -729,13 +730,25 @@ def _report(vehicle, cases, paths, figures, *, quick: bool, elapsed: float) -> s
             f"| {video} |"
         )
     lines += ["", "## Figures", ""]
-    for name, caption in figures:
+    for name, caption, _ in figures:
         lines.append(f"- [{name}]({name}): {caption}")
     lines += [
         "",
-        "Videos: top camera, P solid, right wheel dash-dot, left wheel dashed, coloured by "
-        "segment; the planned path of P a faint white line; overlay: time, segment, motion "
-        "type, commanded V_L, V_R.",
+        "## Beside the paper (Section IV)",
+        "",
+        "Each figure beside what the paper's text says of it: the paper's description in our "
+        "words, what ours shows (measured, per case (V_L, V_R) m/s), and where the two differ "
+        "and why.",
+        "",
+    ]
+    for name, _, beside in figures:
+        lines.append(f"- [{name}]({name}): {beside}")
+    lines += [
+        "",
+        "Videos: the top camera, framed to the whole path; P solid, right wheel dash-dot, "
+        "left wheel dashed, coloured by segment; the planned path of P a faint white line; a "
+        "legend of the trails (bottom right) and a scale bar in metres (bottom left); overlay: "
+        "time, segment, motion type, commanded V_L, V_R.",
         "",
     ]
     return "\n".join(lines)
