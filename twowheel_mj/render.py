@@ -398,9 +398,6 @@ class VideoRenderer:
         self.metres_per_pixel: float | None = None
         """Size of a pixel on the floor (m): the top view looks straight down, so it is the
         same over the whole frame (None for the perspective `track` camera)."""
-        if options.camera == "top":
-            fovy = math.radians(float(model.cam_fovy[self._camera]))
-            self.top_position, self.metres_per_pixel = self._frame_extent(fovy)
         self._base = -1  # ngeom that mjv_updateScene produced when the trails were written
         self._caster = vehicle.index.caster_geom
         wheel_radius = trajectory.wheel_radius
@@ -410,11 +407,17 @@ class VideoRenderer:
             len(program.segments) if program is not None else int(trajectory.segment.max()) + 1
         )
         self._font = _font(max(11, options.height // 28)) if options.overlay else None
+        if options.camera == "top":
+            fovy = math.radians(float(model.cam_fovy[self._camera]))
+            self.top_position, self.metres_per_pixel = self._frame_extent(fovy)
 
     def _frame_extent(self, fovy: float) -> tuple[np.ndarray, float]:
         """Camera position (m) and metres per pixel at the floor for a top view with vertical
         field of view ``fovy`` (rad) that holds every point of the run, the wheels and the plan,
-        with the vehicle's size and `FRAME_MARGIN` around them."""
+        with the vehicle's size and `FRAME_MARGIN` around them.
+
+        The run fills the frame; the darkened, see-through text boxes may lie over its corners
+        (keeping it clear of them would shrink the stadium 1.56x in a 640x360 frame)."""
         tr = self.trajectory
         points = [tr.pose[:, :2], tr.left, tr.right]
         if self.program is not None:
@@ -424,12 +427,12 @@ class VideoRenderer:
         low, high = points.min(axis=0), points.max(axis=0)
         body = 2.0 * (tr.half_width + tr.wheel_radius)  # room for the chassis around the wheels
         span = np.maximum(high - low, 2.0 * body) * (1 + 2 * FRAME_MARGIN) + body
-        width, height = self.options.width, self.options.height
+        width, height = self.frame_size()
         metres_per_pixel = float(max(span[0] / width, span[1] / height))
         # Pinhole: the floor's visible height is 2 h tan(fovy / 2) at height h over it.
         above = metres_per_pixel * height / (2.0 * math.tan(fovy / 2)) + TRAIL_HEIGHT
-        centre = 0.5 * (low + high)
-        return np.array([centre[0], centre[1], above]), metres_per_pixel
+        middle = 0.5 * (low + high)
+        return np.array([middle[0], middle[1], above]), metres_per_pixel
 
     def scale_bar_metres(self) -> float | None:
         """Length of the scale bar (m): 1, 2 or 5 x 10^k, the longest within
@@ -584,14 +587,16 @@ class VideoRenderer:
             draw.text((pad, pad + k * step), text, fill=(255, 255, 255), font=font)
         region[...] = np.asarray(patch)
 
-    def legend_box(self) -> tuple[int, int, int, int]:
-        """Pixel box (left, top, right, bottom) of the trail legend: the bottom-right corner."""
+    def _legend_size(self) -> tuple[int, int]:
         size = self._font_size()
         pad, step = 6, int(size * 1.3)
-        sample = 3 * size
         text = int(size * 0.62 * max(len(label) for label, _, _ in LEGEND_ENTRIES))
-        width = min(self.options.width, sample + text + 3 * pad)
-        height = min(self.options.height, step * len(LEGEND_ENTRIES) + 2 * pad)
+        return (3 * size + text + 3 * pad, step * len(LEGEND_ENTRIES) + 2 * pad)
+
+    def legend_box(self) -> tuple[int, int, int, int]:
+        """Pixel box (left, top, right, bottom) of the trail legend: the bottom-right corner."""
+        width, height = self._legend_size()
+        width, height = min(self.options.width, width), min(self.options.height, height)
         return (self.options.width - width, self.options.height - height, *self.frame_size())
 
     def scale_bar_box(self) -> tuple[int, int, int, int] | None:
@@ -601,12 +606,15 @@ class VideoRenderer:
         metres = self.scale_bar_metres()
         if metres is None:
             return None
-        size = self._font_size()
-        pad = 6
-        length = self.scale_bar_pixels()
-        height = int(size * 1.3) + 3 * pad
+        width, height = self._scale_bar_size(self.scale_bar_pixels())
         bottom = self.options.height
-        return (0, bottom - height, min(self.options.width, length + 2 * pad), bottom)
+        return (0, bottom - height, min(self.options.width, width), bottom)
+
+    def _scale_bar_size(self, length: float) -> tuple[int, int]:
+        """Size (px) of the scale bar's box for a bar ``length`` px long."""
+        pad = 6
+        label = int(self._font_size() * 0.62 * 6)  # '500 m'
+        return (int(max(length, label)) + 2 * pad, int(self._font_size() * 1.3) + 3 * pad)
 
     def scale_bar_pixels(self) -> int:
         """The scale bar's length (px): `scale_bar_metres` / `metres_per_pixel`, rounded."""
