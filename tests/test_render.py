@@ -215,20 +215,23 @@ def small_square():
 FRAMED = render.VideoOptions(width=320, height=180, fps=10, speed=4.0, camera="top")
 
 
-def _frames(robot, program, trajectory, options, t):
-    """The frame at ``t`` with everything drawn, and the bare one (no trails, no overlay)."""
-    bare = dataclasses.replace(options, trails=False, overlay=False)
-    with render.VideoRenderer(trajectory, robot, program=program, options=bare) as renderer:
-        plain = renderer.frame(t).astype(int)
-    with render.VideoRenderer(trajectory, robot, program=program, options=options) as renderer:
-        return renderer, renderer.frame(t).astype(int), plain
-
-
-def test_top_view_frames_the_run_and_its_scale_bar_is_true(gl, small_square):
+@pytest.fixture(scope="module")
+def square_frames(gl, small_square):
+    """The square's last frame bare (no trails, no overlay), with trails only, and with
+    everything; and the renderer that drew the last (closed: its layout methods still answer)."""
     robot, program, trajectory = small_square
     end = float(trajectory.t[-1])
-    plain_trails = dataclasses.replace(FRAMED, overlay=False)
-    _, trails, bare = _frames(robot, program, trajectory, plain_trails, end)
+    frames = []
+    for trails, overlay in ((False, False), (True, False), (True, True)):
+        options = dataclasses.replace(FRAMED, trails=trails, overlay=overlay)
+        with render.VideoRenderer(trajectory, robot, program=program, options=options) as renderer:
+            frames.append(renderer.frame(end).astype(int))
+    return renderer, *frames
+
+
+def test_top_view_frames_the_run_and_its_scale_bar_is_true(small_square, square_frames):
+    robot, program, trajectory = small_square
+    renderer, bare, trails, drawn = square_frames
     changed = np.abs(trails - bare).sum(axis=2) > 40
     rows, columns = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
     extent_px = np.array([np.ptp(columns), np.ptp(rows)]) + 1
@@ -245,7 +248,6 @@ def test_top_view_frames_the_run_and_its_scale_bar_is_true(gl, small_square):
     assert true_scale[0] == pytest.approx(true_scale[1], rel=0.02)  # square pixels: top down
     true_scale = float(np.mean(true_scale))
     # The scale bar: a white bar, bottom left, as long as its label says on that scale.
-    renderer, drawn, plain = _frames(robot, program, trajectory, FRAMED, end)
     left, top, right, bottom = renderer.scale_bar_box()
     white = np.all(drawn[top:bottom, left:right] >= 250, axis=2)
     runs = [np.diff(np.flatnonzero(np.diff(np.r_[0, row, 0]))).max(initial=0) for row in white]
@@ -262,9 +264,8 @@ def test_top_view_frames_the_run_and_its_scale_bar_is_true(gl, small_square):
 SMALL_TRACK = dataclasses.replace(SMALL, camera="track")
 
 
-def test_frames_carry_a_legend_of_the_trails_in_their_patterns(gl, small_square):
-    robot, program, trajectory = small_square
-    renderer, drawn, plain = _frames(robot, program, trajectory, FRAMED, 10.0)
+def test_frames_carry_a_legend_of_the_trails_in_their_patterns(square_frames):
+    renderer, plain, _, drawn = square_frames
     assert [label for label, _, _ in render.LEGEND_ENTRIES] == [
         "P", "right wheel", "left wheel", "plan of P"
     ]  # fmt: skip
