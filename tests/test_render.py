@@ -236,7 +236,7 @@ def test_top_view_frames_the_run_and_its_scale_bar_is_true(small_square, square_
     rows, columns = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
     extent_px = np.array([np.ptp(columns), np.ptp(rows)]) + 1
     # The run fills the frame: its trails span most of the limiting side (measured 0.80 of the
-    # height); a fixed 26 m view gave them 14 px of 180.
+    # height); the fixed 26 m view gave them 18 px of 180 (the camera not moved: planted).
     assert extent_px[1] > 0.6 * FRAMED.height, extent_px
     # The floor's scale, measured: the run's extent in metres (P and both wheels) over its
     # trails' extent in pixels, less the wheel trails' 2 px width (measured 0.01586 and
