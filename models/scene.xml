@@ -10,7 +10,8 @@
   <asset>
     <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512"
              height="3072"/>
-    <!-- 1 m checker squares (texrepeat over a 2 m tile) to read distances off the video. -->
+    <!-- Checker squares of 2 m (measured against the top view's scale bar: MuJoCo maps texrepeat
+         0.5 with texuniform to one square per 2 m) to read distances off the video. -->
     <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4"
              rgb2="0.1 0.2 0.3" markrgb="0.8 0.8 0.8" width="300" height="300"/>
     <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="0.5 0.5"
