@@ -1,0 +1,121 @@
+"""The reference tracker against open loop and closed-loop segment ends: closure and deviation.
+
+Run: ``python benchmarks/tracker_table.py`` (the runtime is printed at the end). Prints a
+Markdown table, one row per way of driving the program, one column per case: the paper vehicle
+on the stadium and the bow-tie at mu = 1, at mu = 0.3, and at mu = 0.3 with the ramps planned
+for mu = 1 (the floor is slipperier than the planner thinks: 1.78 m/s^2 ramps, where friction
+at 0.3 makes the derived limit 1.11 m/s^2). Each cell is
+
+    closure error / worst path deviation   (mm)
+
+- closure error: |final P - planned final P| (`twowheel_mj.analysis.closure_error`);
+- worst path deviation: the largest distance of P, over every sample, from the nearest point of
+  the planned path (exact lines, arcs and points; `twowheel_mj.tracker.path_deviation`). A
+  spatial measure, not time-aligned, so that variants whose segments end on their conditions
+  (and so run late or early) are measured on the same footing.
+
+Rows: open loop (ramp, step), the closed-loop segment ends of benchmarks/closed_loop_table.py
+(ramp, step, step with a 0.2 s stop lead and a heading hold k = 2 1/s; judged by odometry or
+truth), and the Kanayama tracker (`twowheel_mj.tracker.track`, default gains) fed the true pose
+or its odometry, at its default 10 ms control period and at 20 ms, and fed the true pose at
+4 ms. Odometry is nominal (the vehicle built as designed), so its only errors are slip. The
+open-loop and segment-end runs are sampled every 10 ms, the tracker every control period.
+
+The indoor preset is not run: both programs drive at 1-2 m/s, beyond its 0.22 m/s servos.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+from twowheel_mj import analysis
+from twowheel_mj.closed_loop import simulate_closed_loop
+from twowheel_mj.programs import bowtie, stadium
+from twowheel_mj.sim import simulate
+from twowheel_mj.tracker import path_deviation, track
+from twowheel_mj.vehicle import Vehicle, VehicleParams
+
+CASES = (  # (column, friction, ramps planned for this friction instead of the floor's)
+    ("mu 1", 1.0, None),
+    ("mu 0.3", 0.3, None),
+    ("mu 0.3, ramps for mu 1", 0.3, 1.0),
+)
+LEAD, GAIN = 0.2, 2.0
+SEGMENT_ENDS = (  # (row, profile, stop lead s, heading gain 1/s), as closed_loop_table.py
+    ("ramp", "ramp", 0.0, None),
+    ("step", "step", 0.0, None),
+    ("step + lead/hold", "step", LEAD, GAIN),
+)
+
+TRACKER_RUNS = (  # (control period s, pose sources)
+    (0.01, ("truth", "odometry")),  # the default
+    (0.02, ("truth", "odometry")),  # the step API's default: ramps slip at mu = 0.3
+    (0.004, ("truth",)),  # finer command steps: less slip where the ramps exceed the floor's
+)
+
+
+def variants():
+    """(row name, run(program, vehicle, max_accel) -> Trajectory) for every way of driving."""
+    rows = [
+        ("open loop ramp", lambda p, v, a: simulate(p, vehicle=v, max_accel=a)),
+        ("open loop step", lambda p, v, a: simulate(p, vehicle=v, profile="step")),
+    ]
+    for name, profile, lead, gain in SEGMENT_ENDS:
+        for judge in ("odometry", "truth"):
+            rows.append(
+                (f"segment ends, {judge}, {name}", _segment_ends(judge, profile, lead, gain))
+            )
+    for period, sources in TRACKER_RUNS:
+        for source in sources:
+            rows.append((f"tracker, {source}, {period * 1e3:g} ms", _tracker(source, period)))
+    return rows
+
+
+def _segment_ends(judge, profile, lead, gain):
+    def run(program, vehicle, accel):
+        return simulate_closed_loop(
+            program, vehicle=vehicle, judge=judge, profile=profile, stop_lead=lead,
+            heading_gain=gain, max_accel=accel if profile == "ramp" else None,
+        ).trajectory  # fmt: skip
+
+    return run
+
+
+def _tracker(source, period):
+    def run(program, vehicle, accel):
+        return track(
+            program, vehicle=vehicle, pose_source=source, control_period=period, max_accel=accel
+        ).trajectory
+
+    return run
+
+
+def main() -> None:
+    began = time.perf_counter()
+    programs = (stadium(), bowtie())
+    columns = [(program, case) for program in programs for case in CASES]
+    vehicles = {
+        mu: Vehicle.build(dataclasses.replace(VehicleParams.paper(), friction=mu))
+        for mu in {case[1] for case in CASES}
+    }
+    print("closure error / worst path deviation (mm), paper vehicle\n")
+    print("| variant | " + " | ".join(f"{p.name}, {c[0]}" for p, c in columns) + " |")
+    print("|---|" + "---|" * len(columns))
+    for name, run in variants():
+        cells = []
+        for program, (_, mu, planned_mu) in columns:
+            vehicle = vehicles[mu]
+            accel = None
+            if planned_mu is not None:
+                accel = dataclasses.replace(VehicleParams.paper(), friction=planned_mu).accel_limit
+            trajectory = run(program, vehicle, accel)
+            closure = analysis.closure_error(trajectory, program)
+            deviation = path_deviation(trajectory.pose[:, :2], program)
+            cells.append(f"{closure * 1e3:.2f} / {deviation * 1e3:.2f}")
+        print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
+    print(f"\n{time.perf_counter() - began:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
