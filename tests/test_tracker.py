@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from twowheel_mj import analysis
+from twowheel_mj.profiles import profile_program
 from twowheel_mj.programs import stadium
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import simulate
@@ -215,3 +216,7 @@ def test_bad_track_arguments_are_named() -> None:
         track(program, vehicle=vehicle, max_accel=-1.0)
     with pytest.raises(ValueError, match="planned for half_width"):
         track(stadium(half_width=1.0), vehicle=vehicle)
+    with pytest.raises(ValueError, match=r"pose\[1\] must be a finite number"):
+        track(program, vehicle=vehicle, start_pose=(0.0, math.nan, 0.0))
+    with pytest.raises(ValueError, match="profile must be a ramp CommandProfile"):
+        track(program, vehicle=vehicle, profile=profile_program(program, profile="step"))

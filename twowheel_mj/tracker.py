@@ -341,7 +341,10 @@ def track(
     trajectory = stepper.trajectory()
     if len(trajectory) == len(odometry_log):
         trajectory = dataclasses.replace(trajectory, odometry=np.array(odometry_log))
-    planned = profile.pose(trajectory.t)
+    if len(trajectory) == len(reference) and np.allclose(trajectory.t, observed_at, atol=1e-12):
+        planned = reference  # sampled at the observations (`CommandProfile.pose` is slow)
+    else:
+        planned = profile.pose(trajectory.t)
     offset = trajectory.pose[:, :2] - planned[:, :2]
     return TrackingRun(
         trajectory=trajectory,
