@@ -1,10 +1,10 @@
 """The reference tracker against open loop and closed-loop segment ends: closure and deviation.
 
-Run: ``python benchmarks/tracker_table.py`` (the runtime is printed at the end). Prints a
-Markdown table, one row per way of driving the program, one column per case: the paper vehicle
-on the stadium and the bow-tie at mu = 1, at mu = 0.3, and at mu = 0.3 with the ramps planned
-for mu = 1 (the floor is slipperier than the planner thinks: 1.78 m/s^2 ramps, where friction
-at 0.3 makes the derived limit 1.11 m/s^2). Each cell is
+Run: ``python benchmarks/tracker_table.py`` (110 s on the 2-core CPU machine; the runtime is
+printed at the end). Prints a Markdown table, one row per way of driving the program, one column
+per case: the paper vehicle on the stadium and the bow-tie at mu = 1, at mu = 0.3, and at
+mu = 0.3 with the ramps planned for mu = 1 (the floor is slipperier than the planner thinks:
+1.78 m/s^2 ramps, where friction at 0.3 makes the derived limit 1.11 m/s^2). Each cell is
 
     closure error / worst path deviation   (mm)
 
