@@ -1,6 +1,6 @@
 """The reference tracker against open loop and closed-loop segment ends: closure and deviation.
 
-Run: ``python benchmarks/tracker_table.py`` (110 s on the 2-core CPU machine; the runtime is
+Run: ``python benchmarks/tracker_table.py`` (156 s on the 2-core CPU machine; the runtime is
 printed at the end). Prints a Markdown table, one row per way of driving the program, one column
 per case: the paper vehicle on the stadium and the bow-tie at mu = 1, at mu = 0.3, and at
 mu = 0.3 with the ramps planned for mu = 1 (the floor is slipperier than the planner thinks:
@@ -21,7 +21,10 @@ or its odometry, at its default 10 ms control period and at 20 ms, and fed the t
 4 ms. Odometry is nominal (the vehicle built as designed), so its only errors are slip. The
 open-loop and segment-end runs are sampled every 10 ms, the tracker every control period.
 
-The indoor preset is not run: both programs drive at 1-2 m/s, beyond its 0.22 m/s servos.
+A second table runs the same on the indoor preset (TurtleBot3-sized, L = 0.08 m) with both
+programs scaled to it (`scaled`: lengths by 0.08 / 1.8, wheel speeds by a tenth, so the paper's
+2 m/s wheel becomes 0.2 m/s, within its 0.22 m/s servos). "fault" is a run the physics stopped
+(a wheel left the ground).
 """
 
 from __future__ import annotations
@@ -32,7 +35,9 @@ import time
 from twowheel_mj import analysis
 from twowheel_mj.closed_loop import simulate_closed_loop
 from twowheel_mj.programs import bowtie, stadium
+from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import simulate
+from twowheel_mj.stepping import SimulationError
 from twowheel_mj.tracker import path_deviation, track
 from twowheel_mj.vehicle import Vehicle, VehicleParams
 
@@ -41,6 +46,9 @@ CASES = (  # (column, friction, ramps planned for this friction instead of the f
     ("mu 0.3", 0.3, None),
     ("mu 0.3, ramps for mu 1", 0.3, 1.0),
 )
+INDOOR_SPEED_SCALE = 0.1
+"""Wheel speeds of the programs on the indoor preset: a tenth of the paper's (its arcs' 2 m/s
+wheel becomes 0.2 m/s, within the 0.22 m/s servos)."""
 LEAD, GAIN = 0.2, 2.0
 SEGMENT_ENDS = (  # (row, profile, stop lead s, heading gain 1/s), as closed_loop_table.py
     ("ramp", "ramp", 0.0, None),
@@ -84,37 +92,68 @@ def _segment_ends(judge, profile, lead, gain):
 
 def _tracker(source, period):
     def run(program, vehicle, accel):
-        return track(
+        result = track(
             program, vehicle=vehicle, pose_source=source, control_period=period, max_accel=accel
-        ).trajectory
+        )
+        if result.fault:  # the tracker keeps what it ran; the table counts it as a fault
+            last = result.trajectory
+            raise SimulationError(result.fault, time=float(last.t[-1]), segment=-1)
+        return result.trajectory
 
     return run
 
 
-def main() -> None:
-    began = time.perf_counter()
-    programs = (stadium(), bowtie())
+def scaled(program: Program, half_width: float, speed_scale: float) -> Program:
+    """``program`` shrunk to a vehicle of half width ``half_width`` (m): every length by
+    k = half_width / L, every wheel speed by ``speed_scale``, every duration by k / speed_scale,
+    so that each segment keeps its shape (R scales by k, the swept angle is unchanged)."""
+    k = half_width / program.half_width
+    segments = tuple(
+        Segment(s.v_left * speed_scale, s.v_right * speed_scale, s.duration * k / speed_scale,
+                s.label)
+        for s in program.segments
+    )  # fmt: skip
+    x, y, theta = program.pose0
+    return Program(segments, half_width=half_width, pose0=(x * k, y * k, theta), name=program.name)
+
+
+def table(params: VehicleParams, programs: tuple[Program, ...], title: str) -> None:
+    """Print one table: every variant on ``programs`` in every case of `CASES`."""
     columns = [(program, case) for program in programs for case in CASES]
     vehicles = {
-        mu: Vehicle.build(dataclasses.replace(VehicleParams.paper(), friction=mu))
+        mu: Vehicle.build(dataclasses.replace(params, friction=mu))
         for mu in {case[1] for case in CASES}
     }
-    print("closure error / worst path deviation (mm), paper vehicle\n")
+    print(f"closure error / worst path deviation (mm), {title}\n")
     print("| variant | " + " | ".join(f"{p.name}, {c[0]}" for p, c in columns) + " |")
     print("|---|" + "---|" * len(columns))
     for name, run in variants():
         cells = []
         for program, (_, mu, planned_mu) in columns:
-            vehicle = vehicles[mu]
             accel = None
             if planned_mu is not None:
-                accel = dataclasses.replace(VehicleParams.paper(), friction=planned_mu).accel_limit
-            trajectory = run(program, vehicle, accel)
+                accel = dataclasses.replace(params, friction=planned_mu).accel_limit
+            try:
+                trajectory = run(program, vehicles[mu], accel)
+            except SimulationError as error:  # a lifted wheel or a flip: the run has no end
+                cells.append(f"fault at {error.time:.1f} s")
+                continue
             closure = analysis.closure_error(trajectory, program)
             deviation = path_deviation(trajectory.pose[:, :2], program)
             cells.append(f"{closure * 1e3:.2f} / {deviation * 1e3:.2f}")
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
-    print(f"\n{time.perf_counter() - began:.0f} s")
+    print()
+
+
+def main() -> None:
+    began = time.perf_counter()
+    table(VehicleParams.paper(), (stadium(), bowtie()), "paper vehicle")
+    indoor = VehicleParams.indoor()
+    programs = tuple(
+        scaled(p, indoor.half_width, INDOOR_SPEED_SCALE) for p in (stadium(), bowtie())
+    )
+    table(indoor, programs, f"indoor preset, programs scaled to L = {indoor.half_width:g} m")
+    print(f"{time.perf_counter() - began:.0f} s")
 
 
 if __name__ == "__main__":
