@@ -12,6 +12,7 @@ output and collects the key figures:
   time of ``twowheel-mj paper`` (and ``--quick``);
 - ``fidelity.py``: the summary table (physics against the closed form);
 - ``closed_loop_table.py``: closure errors of the paper's programs, open and closed loop;
+- ``tracker_table.py`` (not with ``--quick``): the tracker against open loop and segment ends;
 - ``env_speed.py``: the step API's and the Gymnasium environment's cost per control period
   against the stepping core;
 - ``soak.py`` (only with ``--soak``): an hour of simulated circling, memory and radius drift.
@@ -199,6 +200,15 @@ def parse_env_speed(text: str) -> list[Row]:
     return rows
 
 
+def parse_tracker(text: str) -> list[Row]:
+    rows = []
+    for name in ("tracker, truth, 10 ms", "tracker, odometry, 10 ms", "open loop ramp"):
+        cells = _table_row(text, name, name)
+        rows.append((f"{name}: closure / deviation (mm), stadium under slip", cells[3],
+                     f"bow-tie under slip {cells[6]}"))  # fmt: skip
+    return rows
+
+
 def parse_soak(text: str) -> list[Row]:
     cont = _search(
         r"^continuous: (\d+) s simulated in ([\d.]+) s wall \((\d+)x\); RSS ([\d.]+) -> ([\d.]+) "
@@ -233,6 +243,8 @@ def plan(args: argparse.Namespace) -> list[tuple[str, list[str], Callable[[str],
         ("closed_loop_table", [], parse_closed_loop),
         ("env_speed", ["--repeats", "3"] if quick else [], parse_env_speed),
     ]
+    if not quick:  # 156 s: the tracker against every open-loop and segment-end variant
+        jobs.append(("tracker_table", [], parse_tracker))
     if args.soak:
         jobs.append(("soak", ["--minutes", "10"] if quick else [], parse_soak))
     return [

@@ -153,6 +153,22 @@ MUTATIONS = (
         "            pass\n        except SimulationError",
         "tests/test_stepper.py::test_a_fault_ends_the_episode",
     ),
+    _one(
+        "tracker-published-reverse-heading-gain", "twowheel_mj/tracker.py",
+        "max(abs(v_ref) * gains.k_theta", "max(v_ref * gains.k_theta", "tests/test_tracker.py",
+    ),
+    _one(
+        "tracker-lateral-term-sign", "twowheel_mj/tracker.py",
+        "omega_ref + v_ref * gains.k_y", "omega_ref - v_ref * gains.k_y", "tests/test_tracker.py",
+    ),
+    _one(
+        "tracker-body-error-lateral-sign", "twowheel_mj/tracker.py",
+        "-sin * dx + cos * dy", "sin * dx + cos * dy", "tests/test_tracker.py",
+    ),
+    _one(
+        "tracker-deviation-arc-direction", "twowheel_mj/tracker.py",
+        "math.copysign(1.0, sweep) * (np.arctan2", "(np.arctan2", "tests/test_tracker.py",
+    ),
 )  # fmt: skip
 
 

@@ -36,6 +36,7 @@ _PHYSICS = {  # name -> module, imported on first use (they load mujoco)
     "VehicleParams": "twowheel_mj.vehicle",
     "simulate_closed_loop": "twowheel_mj.closed_loop",
     "Stepper": "twowheel_mj.stepper",
+    "track": "twowheel_mj.tracker",
 }
 
 
@@ -73,6 +74,7 @@ __all__ = [
     "simulate_closed_loop",
     "stadium",
     "to_twist",
+    "track",
     "turning_radius",
     "wheel_points",
     "wheel_speeds",
