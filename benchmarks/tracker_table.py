@@ -34,8 +34,8 @@ import time
 
 from twowheel_mj import analysis
 from twowheel_mj.closed_loop import simulate_closed_loop
-from twowheel_mj.programs import bowtie, stadium
-from twowheel_mj.segments import Program, Segment
+from twowheel_mj.programs import bowtie, scaled, stadium
+from twowheel_mj.segments import Program
 from twowheel_mj.sim import simulate
 from twowheel_mj.stepping import SimulationError
 from twowheel_mj.tracker import path_deviation, track
@@ -101,20 +101,6 @@ def _tracker(source, period):
         return result.trajectory
 
     return run
-
-
-def scaled(program: Program, half_width: float, speed_scale: float) -> Program:
-    """``program`` shrunk to a vehicle of half width ``half_width`` (m): every length by
-    k = half_width / L, every wheel speed by ``speed_scale``, every duration by k / speed_scale,
-    so that each segment keeps its shape (R scales by k, the swept angle is unchanged)."""
-    k = half_width / program.half_width
-    segments = tuple(
-        Segment(s.v_left * speed_scale, s.v_right * speed_scale, s.duration * k / speed_scale,
-                s.label)
-        for s in program.segments
-    )  # fmt: skip
-    x, y, theta = program.pose0
-    return Program(segments, half_width=half_width, pose0=(x * k, y * k, theta), name=program.name)
 
 
 def table(params: VehicleParams, programs: tuple[Program, ...], title: str) -> None:

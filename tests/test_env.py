@@ -155,3 +155,84 @@ def test_the_readme_gym_example_runs():
     assert not namespace["terminated"] and not namespace["truncated"]
     assert namespace["info"]["position_error"] < 1e-3  # one period on the reference's twist
     assert namespace["env"].render().shape == (240, 320, 3)
+
+
+def test_friction_is_randomised_in_place_without_compiling_a_model_per_reset():
+    environment = track.TrackEnv(friction_range=(0.3, 1.0))
+    model = environment.stepper.vehicle.model
+    wheels = environment._wheel_geoms
+    for seed in range(20):
+        _, info = environment.reset(seed=seed)
+        assert environment.stepper.vehicle.model is model  # one compiled model, reused
+        assert np.all(model.geom_friction[wheels, 0] == info["friction"])
+
+
+def test_indoor_robot_on_a_scaled_program():
+    """The car-sized built-ins are refused on the indoor robot (its servos reach 0.22 m/s); the
+    stadium scaled to it (lengths x 0.08 / 1.8, speeds x 0.1) passes check_env and keeps its
+    observations in the space."""
+    from twowheel_mj.programs import scaled, stadium
+
+    with pytest.raises(ValueError, match="beyond the wheel servo range"):
+        track.TrackEnv(vehicle="indoor")
+    environment = track.TrackEnv(scaled(stadium(), 0.080, 0.1), vehicle="indoor")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=NORMALISE_ADVICE)
+        check_env(environment, skip_render_check=True)
+    environment.action_space.seed(0)
+    environment.reset(seed=0)
+    for _ in range(500):
+        observation, _, terminated, truncated, _ = environment.step(
+            environment.action_space.sample()
+        )
+        assert environment.observation_space.contains(observation)
+        if terminated or truncated:  # random full-range jumps bounce this light robot off
+            environment.reset()
+
+
+def test_rescaled_actions_at_the_edge_are_accepted():
+    """``RescaleAction`` maps 1.0 to high * (1 + ulp): the edge, not outside the box."""
+    environment = gym.wrappers.RescaleAction(gym.make(track.ENV_ID, action="twist"), -1.0, 1.0)
+    environment.reset(seed=0)
+    *_, info = environment.step(np.array([1.0, 1.0]))
+    assert info["fault"] is None
+    with pytest.raises(ValueError, match="outside the action space"):
+        environment.step(np.array([1.001, 0.0]))
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"friction_range": 0.5}, r"friction_range must be \(low, high\)"),
+        ({"friction_range": (0.3, 0.5, 0.9)}, r"friction_range must be \(low, high\)"),
+        ({"friction_range": (0.5, 0.3)}, r"friction_range\[1\]"),
+        ({"width": "x"}, "width"),
+        ({"height": 5000}, "height 5000 px exceeds"),
+        ({"camera": "nope"}, "camera must be a camera of the scene"),
+        ({"control_period": 0.6}, "control_period spans 0.6 s"),
+    ],
+)
+def test_bad_construction_is_named(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        track.TrackEnv(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "options, match",
+    [
+        ({"pose": "abc"}, r"options\['pose'\] must be"),
+        ({"pose": (0.0, "x", 0.0)}, r"options\['pose'\]\[1\]"),
+        ({"start": 1}, "options may hold only 'pose'"),
+    ],
+)
+def test_bad_reset_options_are_named(options, match):
+    with pytest.raises(ValueError, match=match):
+        track.TrackEnv().reset(options=options)
+
+
+@pytest.mark.parametrize("action", [["1", "2"], [True, False], [None, 0.0]])
+def test_actions_that_are_not_numbers_are_refused(env, action):
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action\[0\]"):
+        env.step(action)

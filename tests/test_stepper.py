@@ -93,12 +93,14 @@ def test_twist_steps_equal_their_wheel_speed_twins(vehicle):
 
 
 def test_twist_segment_equals_its_wheel_speed_twin(vehicle):
+    """The twin is written by hand, (0.1, 1.9) m/s, not by the same formula: v - omega L
+    rounds to 0.09999999999999998, so the runs agree to the physics' sensitivity to the last
+    bit (measured 1e-15 m), bound 1e-9 m."""
     twist = Segment.twist(1.0, 0.5, 3.0, half_width=L)
-    v_left, v_right = kinematics.from_twist(1.0, 0.5, L)
-    twin = Segment(float(v_left), float(v_right), 3.0)
+    twin = Segment(0.1, 1.9, 3.0)
     runs = [simulate(Program((s,), half_width=L), vehicle=vehicle) for s in (twist, twin)]
-    assert np.array_equal(runs[0].pose, runs[1].pose)
-    assert twist.v_left == pytest.approx(0.1) and twist.v_right == pytest.approx(1.9)
+    np.testing.assert_allclose(runs[0].pose, runs[1].pose, rtol=0, atol=1e-9)
+    assert twist.duration == twin.duration
 
 
 @pytest.mark.parametrize(
@@ -179,6 +181,31 @@ def test_planner_takes_l_from_the_vehicle():
     assert program.half_width == 0.080
     with pytest.raises(ValueError, match="half_width"):
         Planner(0.0)
+
+
+def test_drive_twist_beyond_the_servos_names_the_twist(capsys):
+    assert main(["drive", "--v", "20", "--omega", "0", "--duration", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--v 20 m/s with --omega 0 rad/s needs V_L = 20" in err
+
+
+def test_a_stepper_that_does_not_record_stays_flat(vehicle):
+    stepper = Stepper(vehicle=vehicle, record=False)
+    stepper.reset()
+    for _ in range(300):
+        obs = stepper.step(1.0, 1.2)
+    assert stepper._loop.rows.n == 1 and len(stepper._loop.steps) == 1
+    assert obs.time == pytest.approx(6.0 - 0.002)
+    with pytest.raises(ValueError, match="record=False"):
+        stepper.trajectory()
+
+
+def test_a_period_that_could_turn_pi_is_refused(vehicle):
+    """The heading is followed between observations: the paper car's fastest spin (10.5 m/s
+    over L = 1.8 m, 5.83 rad/s) turns pi in 0.539 s."""
+    with pytest.raises(ValueError, match="use less than 0.539 s"):
+        Stepper(vehicle=vehicle, control_period=0.6)
+    Stepper(vehicle=vehicle, control_period=0.5)
 
 
 def test_a_fault_ends_the_episode():

@@ -22,7 +22,8 @@ Spaces (SI units; ``V_max`` is the servo range in m/s, ``L`` the half track widt
 - action ``"wheels"``: (V_L, V_R) in m/s, each in [-V_max, V_max];
   ``"twist"``: (v m/s, omega rad/s) in [-V_max / 2, V_max / 2] x [-V_max / (2 L), V_max / (2 L)],
   the largest box whose every twist the servos can do (|v| + |omega| L <= V_max). An action
-  outside the box, of another shape, or not finite is a ValueError: nothing is clipped.
+  outside the box, of another shape, not finite or not numbers is a ValueError: nothing is
+  clipped (but the last ulp of a rescaling wrapper, `ROUNDING`).
 - observation, float64, shape (10,):
 
   ====  ===========  ====  ===========================================================
@@ -48,30 +49,48 @@ Spaces (SI units; ``V_max`` is the servo range in m/s, ``L`` the half track widt
 - ``info``: ``position_error`` (m), ``time`` (s), ``fault`` (the message, or None).
 
 Seeded resets may randomise the start (``start_noise``: uniform offsets of P's position, m, and
-heading, rad) and the wheel friction (``friction_range``: a uniform mu); both off by default.
+heading, rad) and the wheel friction (``friction_range``: a uniform mu, written into the wheel
+geoms of the one compiled model); both off by default. The reference is planned once, for the
+vehicle's nominal friction: on a slipperier floor its ramps can ask more grip than there is (the
+tracker's table in the README shows what that costs open loop), which the policy must absorb.
+A program the vehicle's servos cannot drive is refused at construction (a car-sized built-in on
+the indoor robot: scale it with `twowheel_mj.programs.scaled`).
 ``reset(options={"pose": (x, y, theta)})`` starts P at a chosen pose instead of the program's
 (the noise still adds to it).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import gymnasium
+import mujoco
 import numpy as np
 from gymnasium import spaces
 
 from twowheel_mj.inputs import choice, finite_number
 from twowheel_mj.profiles import profile_program
 from twowheel_mj.programs import plan_for
+from twowheel_mj.render import check_frame_size
 from twowheel_mj.segments import Program
+from twowheel_mj.sim import check_program
 from twowheel_mj.stepper import Stepper
 from twowheel_mj.vehicle import Vehicle, VehicleParams
 
 __all__ = ["ENV_ID", "TrackEnv", "register"]
 
 ENV_ID = "twowheel_mj/Track-v0"
+
+MEASURED_SPEED_BOUND = 100.0
+"""Bound of the measured speeds in the observation (v, omega, V_L, V_R), in servo ranges.
+Random full-range actions every 20 ms measured (3,000 steps each): the paper car 0.26 of its
+range, the indoor robot 28 on its wheels and 2.9 on omega: its 30 g wheels overshoot when the
+torque-limited servo clamps a full-range jump (the clamp-then-implicit effect of
+docs/motion_profiles.md), a wheel in the air spinning up."""
+
+ROUNDING = 1 + 1e-9
+"""An action this close outside the box (relative) is its edge: ``RescaleAction`` maps 1.0 to
+``high * (1 + ulp)``, and a float32 policy output rounds too. Anything further is refused."""
 
 VEHICLE_PRESETS = {
     "paper": VehicleParams.paper,
@@ -172,19 +191,29 @@ class TrackEnv(gymnasium.Env):
         )
         self.friction_range = None
         if friction_range is not None:
-            low, high = (tuple(friction_range) + (None, None))[:2]
-            low = finite_number("friction_range[0]", low, minimum=0, strict=True)
-            high = finite_number("friction_range[1]", high, minimum=low)
+            if np.ndim(friction_range) != 1 or len(friction_range) != 2:
+                raise ValueError(
+                    f"friction_range must be (low, high) or None, got {friction_range!r}"
+                )
+            low = finite_number("friction_range[0]", friction_range[0], minimum=0, strict=True)
+            high = finite_number("friction_range[1]", friction_range[1], minimum=low)
             self.friction_range = (low, high)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
-        self.width, self.height, self.camera = width, height, camera
 
-        self._vehicles: dict[float, Vehicle] = {}
-        vehicle_model = self._vehicle(self._params.friction)
+        vehicle_model = Vehicle.build(self._params)
+        check_program(self.program, vehicle_model)  # a reference the servos can drive
+        check_frame_size(vehicle_model.model, width, height)
+        camera_id = mujoco.mj_name2id(vehicle_model.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if not isinstance(camera, str) or camera_id < 0:
+            raise ValueError(f"camera must be a camera of the scene (top, track), got {camera!r}")
+        self.width, self.height, self.camera, self._camera_id = width, height, camera, camera_id
+        wheels = vehicle_model.index
+        self._wheel_geoms = [wheels.left_wheel_geom, wheels.right_wheel_geom]
         self._stepper = Stepper(vehicle=vehicle_model, control_period=control_period)
         self.control_period = self._stepper.control_period
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.control_period}
         self._reference(vehicle_model)
 
         v_max = self._stepper.max_wheel_speed
@@ -197,14 +226,15 @@ class TrackEnv(gymnasium.Env):
         self.action_space = spaces.Box(-high, high, dtype=np.float64)
         self._high = (float(high[0]), float(high[1]))
         # Bounds: the errors stay within max_error (the episode ends beyond it) plus what one
-        # period can add; measured speeds within twice the servo range (a sliding wheel can
-        # outrun its command, not double it); time within the program.
+        # period can add; the reference within the servo range (check_program); time within
+        # the program. The measured speeds within MEASURED_SPEED_BOUND times the servo range.
         reach = (math.inf if self.max_error is None else self.max_error) + 2 * v_max * (
             self.control_period
         )
         rate = v_max / half_width
-        high = np.array([reach, reach, math.pi, 2 * v_max, 2 * rate, v_max, rate, 2 * v_max,
-                         2 * v_max, self.reference_duration])  # fmt: skip
+        fast = MEASURED_SPEED_BOUND
+        high = np.array([reach, reach, math.pi, fast * v_max, fast * rate, v_max, rate,
+                         fast * v_max, fast * v_max, self.reference_duration])  # fmt: skip
         low = -high
         low[-1] = 0.0
         self.observation_space = spaces.Box(low, high, dtype=np.float64)
@@ -213,13 +243,6 @@ class TrackEnv(gymnasium.Env):
         self._obs = None
 
     # The reference ------------------------------------------------------------------------
-
-    def _vehicle(self, friction: float) -> Vehicle:
-        """The compiled vehicle for this friction (cached: compiling costs ~10 ms)."""
-        if friction not in self._vehicles:
-            params = dataclasses.replace(self._params, friction=friction)
-            self._vehicles[friction] = Vehicle.build(params)
-        return self._vehicles[friction]
 
     def _reference(self, vehicle: Vehicle) -> None:
         """The reference pose and twist at every observation's time (one step late)."""
@@ -242,19 +265,23 @@ class TrackEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        options = {} if options is None else options
+        unknown = sorted(set(options) - {"pose"}) if isinstance(options, dict) else None
+        if unknown is None or unknown:
+            raise ValueError(f"options may hold only 'pose', got {options!r}")
         friction = self._params.friction
         if self.friction_range is not None:
             friction = float(self.np_random.uniform(*self.friction_range))
-        vehicle = self._vehicle(friction)
-        if self._stepper.vehicle is not vehicle:
-            self._stepper = Stepper(vehicle=vehicle, control_period=self.control_period)
-            self._close_renderer()
+        # The wheels' contacts take the wheel's friction (priority 1): one compiled model, its
+        # friction written in place, as MuJoCo domain randomisation does (compiling per reset
+        # would cost ~10 ms and a model each). The reference stays planned for the nominal mu.
+        self._stepper.vehicle.model.geom_friction[self._wheel_geoms, 0] = friction
         x0, y0, theta0 = self.program.pose0
-        if options and "pose" in options:  # a chosen start, e.g. to test a recovery
-            pose = np.asarray(options["pose"], dtype=float)
-            if pose.shape != (3,) or not np.all(np.isfinite(pose)):
-                raise ValueError(f"options['pose'] must be (x m, y m, theta rad), got {pose}")
-            x0, y0, theta0 = (float(v) for v in pose)
+        if "pose" in options:  # a chosen start, e.g. to test a recovery
+            pose = options["pose"]
+            if np.ndim(pose) != 1 or len(pose) != 3:
+                raise ValueError(f"options['pose'] must be (x m, y m, theta rad), got {pose!r}")
+            x0, y0, theta0 = (finite_number(f"options['pose'][{i}]", v) for i, v in enumerate(pose))
         position_noise, heading_noise = self.start_noise
         if position_noise or heading_noise:
             dx, dy = self.np_random.uniform(-position_noise, position_noise, size=2)
@@ -269,18 +296,21 @@ class TrackEnv(gymnasium.Env):
     def step(self, action):
         if np.shape(action) != (2,):
             raise ValueError(f"action must have shape (2,), got {np.shape(action)}")
-        try:
-            a, b = float(action[0]), float(action[1])
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be two numbers, got {action!r}") from None
+        if not (isinstance(action, np.ndarray) and action.dtype.kind == "f"):
+            # lists, tuples, integer arrays: each entry a real number (no str, bool, None)
+            action = [finite_number(f"action[{i}]", v) for i, v in enumerate(action)]
+        a, b = float(action[0]), float(action[1])
         if not (math.isfinite(a) and math.isfinite(b)):
             raise ValueError(f"action must be finite, got {[a, b]}")
         high_a, high_b = self._high
         if abs(a) > high_a or abs(b) > high_b:  # the Box's own test, on floats: cheaper
-            raise ValueError(
-                f"action {[a, b]} is outside the action space [{self.action_space.low}, "
-                f"{self.action_space.high}] ({self.action_kind}); nothing is clipped"
-            )
+            if abs(a) > high_a * ROUNDING or abs(b) > high_b * ROUNDING:
+                raise ValueError(
+                    f"action {[a, b]} is outside the action space [{self.action_space.low}, "
+                    f"{self.action_space.high}] ({self.action_kind}); nothing is clipped"
+                )
+            a = max(-high_a, min(high_a, a))  # a rescaling wrapper's last ulp, not a clip
+            b = max(-high_b, min(high_b, b))
         if self.action_kind == "wheels":
             obs = self._stepper.step(a, b)
         else:
@@ -333,18 +363,11 @@ class TrackEnv(gymnasium.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        import mujoco
-
         from twowheel_mj.render import open_renderer
 
         if self._renderer is None:
             self._renderer = open_renderer(self._stepper.vehicle.model, self.width, self.height)
-        data = self._stepper.data
-        camera = mujoco.mj_name2id(self._stepper.vehicle.model, mujoco.mjtObj.mjOBJ_CAMERA,
-                                   self.camera)  # fmt: skip
-        if camera < 0:
-            raise ValueError(f"camera {self.camera!r} is not in the model")
-        self._renderer.update_scene(data, camera=camera)
+        self._renderer.update_scene(self._stepper.data, camera=self._camera_id)
         return self._renderer.render()
 
     def _close_renderer(self) -> None:

@@ -47,6 +47,7 @@ __all__ = [
     "program_from_dict",
     "program_to_dict",
     "resolve_program",
+    "scaled",
     "stadium",
 ]
 
@@ -274,3 +275,28 @@ def plan_for(name_or_path: str, *, half_width: float | None) -> tuple[Program, f
         is_number(written) and math.isclose(written, half_width, rel_tol=1e-9)
     )
     return program, (float(written) if differs and is_number(written) else None)
+
+
+def scaled(program: Program, half_width: float, speed_scale: float) -> Program:
+    """``program`` shrunk (or grown) to a vehicle of half width ``half_width`` (m): every length
+    by k = half_width / L, every wheel speed by ``speed_scale``, every duration by
+    k / speed_scale, so that each segment keeps its shape (R scales by k, the swept angle and
+    the motion type are unchanged). E.g. the paper's stadium for the indoor robot:
+    ``scaled(stadium(), 0.080, 0.1)``.
+
+    Raises:
+      ValueError: ``half_width`` or ``speed_scale`` not a finite number > 0.
+    """
+    half_width = positive("half_width", half_width, "m")
+    speed_scale = positive("speed_scale", speed_scale)
+    k = half_width / program.half_width
+    segments = tuple(
+        Segment(s.v_left * speed_scale, s.v_right * speed_scale, s.duration * k / speed_scale,
+                s.label)
+        for s in program.segments
+    )  # fmt: skip
+    x, y, theta = program.pose0
+    return Program(
+        segments, half_width=half_width, pose0=(x * k, y * k, theta), name=program.name,
+        description=program.description,
+    )  # fmt: skip

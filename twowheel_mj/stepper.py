@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from twowheel_mj import kinematics
-from twowheel_mj.inputs import finite_number
+from twowheel_mj.inputs import finite_number, integer
 from twowheel_mj.stepping import (
     MAX_WHEEL_LIFT,
     Loop,
@@ -78,9 +78,12 @@ class Stepper:
       record_every: sample period of `trajectory` (physics steps); default one control period.
       max_wheel_lift: the lift fault threshold (m), as in `twowheel_mj.sim.simulate`; None
         records lift without faulting.
+      record: False keeps only the latest sample (a long ``cmd_vel`` loop: memory stays flat);
+        `trajectory` is then unavailable.
 
     Raises:
-      ValueError: a control period that is not a positive whole number of timesteps.
+      ValueError: a control period that is not a positive whole number of timesteps, or (as
+        ``record_every``) so long that the fastest spin turns pi in it.
     """
 
     def __init__(
@@ -91,6 +94,7 @@ class Stepper:
         control_period: float = 0.02,
         record_every: int | None = None,
         max_wheel_lift: float | None = MAX_WHEEL_LIFT,
+        record: bool = True,
     ):
         if vehicle is None:
             vehicle = Vehicle.build(params)
@@ -115,6 +119,17 @@ class Stepper:
         self.half_width = geometry.half_width
         self.wheel_radius = geometry.wheel_radius
         self.max_wheel_speed = geometry.max_wheel_speed * geometry.wheel_radius  # m/s
+        # The heading is unwrapped between observations (and samples): neither may be long
+        # enough for the fastest spin, omega = V_max / L, to turn half a revolution.
+        longest = math.pi * self.half_width / self.max_wheel_speed
+        for name, steps_apart in (("control_period", steps), ("record_every", self.record_every)):
+            if steps_apart * timestep >= longest:
+                raise ValueError(
+                    f"{name} spans {steps_apart * timestep:g} s: the fastest spin of this vehicle "
+                    f"({self.max_wheel_speed / self.half_width:.3g} rad/s) would turn pi in it "
+                    f"and the heading could not be followed; use less than {longest:.3g} s"
+                )
+        self.record = record
         s = vehicle.sensor_slices()
         # One gather per observation (sensordata indices): x y, quaternion w x y z, linear
         # velocity x y, yaw rate, wheel angles, wheel speeds, normal forces L R caster, wheel
@@ -189,7 +204,7 @@ class Stepper:
         loop = self._ready()
         command = self._checked_speeds(v_left, v_right, "wheel speed command")
         if segment is not None:
-            self._segment = int(segment)
+            self._segment = integer("segment", segment, minimum=0)
         self._command = command
         loop.send(np.array(command) / self.wheel_radius, None, self._segment)
         try:
@@ -199,6 +214,8 @@ class Stepper:
             loop.check()
         except SimulationError as error:
             self.fault = error
+        if not self.record:
+            loop.forget()
         return self.observation()
 
     def step_twist(self, v: float, omega: float, *, segment: int | None = None) -> Observation:
@@ -238,7 +255,7 @@ class Stepper:
         x, y, w, qx, qy, qz, vx, vy, rate = values[:9].tolist()
         yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))  # `yaw_of`
         # Continuous heading: the branch nearest the previous observation's (a period turns
-        # far less than pi: 30 rad/s servos on the paper vehicle turn 0.1 rad in 20 ms).
+        # less than pi, checked at construction).
         heading = yaw + 2.0 * math.pi * round((self._heading - yaw) / (2.0 * math.pi))
         self._heading = heading
         speed = vx * math.cos(heading) + vy * math.sin(heading)
@@ -257,6 +274,8 @@ class Stepper:
         """Everything recorded since the reset, with ``reference`` = the kinematics of the
         commands sent (eqs. 5-7 composed exactly), as `twowheel_mj.sim.simulate` gives."""
         loop = self._require_reset()
+        if not self.record:
+            raise ValueError("this stepper was made with record=False: it keeps no trajectory")
         if not loop.change_ctrl:
             raise ValueError("nothing was stepped since the reset: step before asking for it")
         return build_trajectory(self.vehicle, loop.recording(), self._pose0)

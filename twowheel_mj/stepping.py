@@ -743,6 +743,16 @@ class Loop:
         segments = np.array([self.change_segment[k] for k in piece])
         engine.check(rows.since(rows.n - count), times, segments, ctrl)
 
+    def forget(self) -> None:
+        """Keep only the latest sample and command: a stepper that records nothing grows not."""
+        rows = self.rows
+        rows.data[0] = rows.data[rows.n - 1]
+        rows.n = 1
+        self.steps = self.steps[-1:]
+        self.change_steps = self.change_steps[-1:]
+        self.change_ctrl = self.change_ctrl[-1:]
+        self.change_segment = self.change_segment[-1:]
+
     def recording(self) -> Recording:
         """What was recorded so far."""
         sample_steps = np.array(self.steps, dtype=np.int64)

@@ -490,9 +490,12 @@ class VehicleParams:
         left / right wheel_radius_multiplier  left / right_wheel_radius_scale, over their mean
         ====================================  ==================================================
 
-        Equal multipliers fold into ``wheel_radius`` (scales 1). Unequal ones build wheels of
-        different sizes while the project's commands use the mean radius, as a controller that
-        was not told about them would (see docs/odometry_calibration.md for estimating them).
+        Equal multipliers fold into ``wheel_radius`` (scales 1) and the vehicle drives as ROS's
+        would. Unequal ones build wheels of different sizes, but the project's runners command
+        both wheels with the mean ``wheel_radius``, where ROS divides each wheel's command by
+        its own corrected radius: a twist that a calibrated ROS robot drives straight curves
+        here (0.98 / 1.02 on the TurtleBot3's wheels: 0.025 rad/s at 0.1 m/s), the drift of an
+        uncalibrated robot that docs/odometry_calibration.md measures and corrects.
 
         ROS describes only the wheels; the body (masses, centre of mass, caster, servo) is
         ``base``'s, by default the preset of the nearest size: `indoor` (a TurtleBot3) for a

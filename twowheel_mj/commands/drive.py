@@ -49,6 +49,13 @@ def run(args: argparse.Namespace) -> int:
         segment = Segment(args.vl, args.vr, args.duration)
     else:
         segment = Segment.twist(*twist, args.duration, half_width=vehicle.geometry.half_width)
+        limit = vehicle.geometry.max_wheel_speed * vehicle.geometry.wheel_radius
+        if max(abs(segment.v_left), abs(segment.v_right)) > limit * (1 + 1e-12):
+            raise ValueError(
+                f"--v {twist[0]:g} m/s with --omega {twist[1]:g} rad/s needs V_L = "
+                f"{segment.v_left:g}, V_R = {segment.v_right:g} m/s, beyond the wheel servo range "
+                f"+-{limit:.4g} m/s of this vehicle"
+            )
     kind = classify(segment.v_left, segment.v_right)
     if segment.duration <= 0:
         raise ValueError(f"duration must be > 0 s, got {args.duration!r}")

@@ -78,13 +78,13 @@ def run(args: argparse.Namespace) -> int:
     program, _ = plan_for(args.program, half_width=vehicle.geometry.half_width)
     check_program(program, vehicle)  # speeds beyond the servos: refused before any window
     motion = motion_options(args, vehicle)
-    if not has_display():
+    profile = profile_program(program, **motion)
+    stepper = Stepper(vehicle=vehicle, control_period=args.control_period)
+    if not has_display():  # every input checked first
         raise ValueError(
             "no display to open the viewer on (DISPLAY and WAYLAND_DISPLAY are unset); film the "
             f"program offscreen instead: twowheel-mj path {args.program} --video run.mp4"
         )
-    profile = profile_program(program, **motion)
-    stepper = Stepper(vehicle=vehicle, control_period=args.control_period)
     stepper.reset(program.pose0, speeds=profile.initial_speeds)
     import mujoco
     import mujoco.viewer
