@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import csv
+import io
+import sys
 
 import numpy as np
 import pytest
 
 from twowheel_mj import cli, slip, sweep
+from twowheel_mj.progress import SweepProgress
 from twowheel_mj.sim import SimulationError, simulate
 from twowheel_mj.vehicle import Vehicle, VehicleParams
 
@@ -147,14 +150,29 @@ def test_speed_beyond_the_servo_names_the_case():
         sweep.run_cases(cases)
 
 
-def test_cli_writes_csv_with_progress(tmp_path, capsys):
+@pytest.mark.parametrize("terminal", [True, False])
+def test_cli_writes_csv_with_progress_on_a_terminal_only(tmp_path, capsys, monkeypatch, terminal):
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: terminal, raising=False)
     out = tmp_path / "out.csv"
     status = cli.main(["sweep", "--grid", "v_left=1", "--grid", "v_right=2:3:2", "--duration",
                        "1", "-o", str(out)])  # fmt: skip
     captured = capsys.readouterr()
     assert status == 0, captured.err
-    assert "sweep [" in captured.err and "100.0%" in captured.err
+    drawn = "sweep 2/2 cases 100.0%" in captured.err and "cases/s" in captured.err
+    assert drawn == terminal, captured.err
     assert len(out.read_text().splitlines()) == 3
+    assert not (tmp_path / "out.csv.parts").exists()  # assembled, the chunks' folder gone
+
+
+def test_progress_counts_cases_with_rate_and_eta():
+    stream = io.StringIO()
+    bar = SweepProgress(stream=stream)
+    bar.start -= 10.0  # 10 s ago: 25 of 100 cases is 2.5 cases/s, 75 left is 30 s
+    bar(25, 100)
+    assert "sweep  25/100 cases  25.0%" in stream.getvalue()
+    assert "2.5 cases/s" in stream.getvalue() and "ETA 30 s" in stream.getvalue()
+    bar(100, 100)
+    assert stream.getvalue().endswith("\n") and "in 10 s" in stream.getvalue()
 
 
 def test_cli_reads_a_json_grid(tmp_path, capsys):

@@ -24,7 +24,7 @@ import numpy as np
 from twowheel_mj import stepping
 from twowheel_mj.grid import CASE_PROFILE, Case
 from twowheel_mj.inputs import integer
-from twowheel_mj.sim import RunPlan, plan_run
+from twowheel_mj.sim import RunPlan, check_program, check_recording_size, plan_run
 from twowheel_mj.stepping import BatchEngine, Schedule, build_trajectory
 from twowheel_mj.trajectory import Trajectory
 from twowheel_mj.vehicle import Vehicle, VehicleParams, read_geometry
@@ -38,6 +38,7 @@ __all__ = [
     "MAX_SWEEP_RECORD_BYTES",
     "RunResult",
     "SweepInterrupted",
+    "check_cases",
     "run_cases",
 ]
 
@@ -104,6 +105,36 @@ def _build(params: VehicleParams, built: dict[VehicleParams, Vehicle]) -> Vehicl
     for geom in (sibling.index.left_wheel_geom, sibling.index.right_wheel_geom):
         model.geom_friction[geom, 0] = params.friction
     return Vehicle(model, sibling.index, read_geometry(model), params)
+
+
+def check_cases(cases: Sequence[Case], *, record_every: int = DEFAULT_RECORD_EVERY) -> None:
+    """Refuse, before any run, a case its vehicle cannot drive or record (as `run_cases` would).
+
+    For a sweep split into chunks (`twowheel_mj.sweep.run_sweep`): each chunk plans its own
+    cases where it runs, so a bad case in the last chunk would fail after the others ran. The
+    wheel-speed check reads only the wheel radius, servo range and half-width of the compiled
+    model, and the recording check its sensor count and step, so one vehicle is compiled per
+    distinct set of those, not one per variant.
+
+    Raises:
+      ValueError: as `run_cases` (``cases[i]: ...``).
+    """
+    integer("record_every", record_every, minimum=1)
+    probes: dict[tuple, Vehicle] = {}
+    for i, case in enumerate(cases):
+        if not isinstance(case, Case):
+            raise ValueError(f"cases[{i}] must be a Case, got {type(case).__name__}")
+        p = case.params
+        key = (p.half_width, p.wheel_radius, p.max_wheel_speed, p.timestep, p.wheel_geom)
+        if key not in probes:
+            probes[key] = Vehicle.build(p)
+        program = case.program()
+        try:
+            check_program(program, probes[key])
+            check_recording_size(case.duration, probes[key], record_every=record_every,
+                                 n_segments=len(program.segments))  # fmt: skip
+        except ValueError as error:
+            raise ValueError(f"cases[{i}]: {error}") from None
 
 
 def run_cases(

@@ -2,16 +2,23 @@
 
 `run_sweep` expands a grid (`twowheel_mj.grid`), runs its cases batched (`twowheel_mj.batch`,
 bit-for-bit the serial runner's trajectories) and reduces each run to one row of `slip.measure`
-metrics beside its parameters: a tidy `SweepResult`, saved as CSV. A stopped run keeps its row,
-with its status and time.
+metrics beside its parameters: a tidy `SweepResult`, saved as CSV or Parquet. A stopped run
+keeps its row, with its status and time.
+
+The cases run in chunks (`plan_chunks`: cases of one timing, variant by variant), here one after
+the other, or on a Dask cluster (``cluster=``, `twowheel_mj.cluster`) with the same batch
+engine on every worker: each row depends only on its own case, so the table is bit for bit the
+same in any cluster shape and chunk size. With ``output=`` each finished chunk is written at
+once (`twowheel_mj.sweep_store`), and ``resume=True`` skips the cases whose rows are there,
+matched by `case_key`.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
+import hashlib
 import math
+import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,21 +31,28 @@ from twowheel_mj.batch import (
     MAX_BATCH,
     RunResult,
     SweepInterrupted,
+    check_cases,
     run_cases,
 )
 from twowheel_mj.grid import DEFAULT_DURATION, DRIVE_AXES, Case, expand_grid
+from twowheel_mj.inputs import integer
+from twowheel_mj.sweep_store import KEY_COLUMN, SweepStore, csv_text
 from twowheel_mj.trajectory import atomic_write
 from twowheel_mj.vehicle import VehicleParams
 
 __all__ = [
     "CASE_COLUMNS",
     "DRIVE_AXES",
+    "KEY_COLUMN",
     "RUN_COLUMNS",
     "Case",
     "RunResult",
+    "SweepFailed",
     "SweepInterrupted",
     "SweepResult",
+    "case_key",
     "expand_grid",
+    "plan_chunks",
     "run_cases",
     "run_sweep",
 ]
@@ -55,6 +69,36 @@ CASE_COLUMNS = (
     "com_offset", "actuator_kv", "torque_limit", "contact_timeconst", "cone", "wheel_geom",
     "wheel_radius", "half_width", "caster_share", "total_mass", "com_height_total",
 )  # fmt: skip
+
+_TEXT_COLUMNS = ("cone", "wheel_geom", "status", "predicted_regime", "measured_regime")
+"""Columns that hold names (besides `KEY_COLUMN` and grid axes of names)."""
+
+
+def _canonical(value: Any) -> Any:
+    """A parameter as the key sees it: every number a float (1 and 1.0 are one case)."""
+    if isinstance(value, tuple):
+        return tuple(_canonical(v) for v in value)
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def case_key(case: Case, record_every: int = DEFAULT_RECORD_EVERY) -> str:
+    """A digest of everything that makes a case's row: the drive (wheel speeds, duration, ramp,
+    heading), every `VehicleParams` field, the grid values and ``record_every``.
+
+    16 hex digits (64 bits of SHA-256): two different cases of a 10^6-run sweep share one with
+    a chance of about 3e-8. A resumed sweep matches rows by it (`twowheel_mj.sweep_store`).
+    """
+    params = tuple(
+        (f.name, _canonical(getattr(case.params, f.name)))
+        for f in dataclasses.fields(VehicleParams)
+    )
+    drive = tuple(_canonical(v) for v in (case.v_left, case.v_right, case.duration, case.ramp,
+                                          case.heading))  # fmt: skip
+    axes = tuple((name, _canonical(value)) for name, value in case.axes)
+    text = repr((drive, params, axes, int(record_every)))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _case_values(case: Case) -> dict[str, Any]:
@@ -125,6 +169,47 @@ def _row(run: RunResult) -> dict[str, Any]:
     return row
 
 
+def _keyed_rows(runs: Sequence[RunResult | None], record_every: int) -> list[dict | None]:
+    rows = []
+    for run in runs:
+        row = None
+        if run is not None:
+            row = _row(run)
+            row[KEY_COLUMN] = case_key(run.case, record_every)
+        rows.append(row)
+    return rows
+
+
+def run_chunk(
+    cases: Sequence[Case],
+    record_every: int,
+    nthread: int,
+    max_batch: int,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict[str, Any]]:
+    """One chunk's rows: `run_cases`, then each run measured (what a cluster worker runs)."""
+    runs = run_cases(
+        cases, record_every=record_every, nthread=nthread, max_batch=max_batch, progress=progress
+    )
+    return _keyed_rows(runs, record_every)  # type: ignore[return-value]
+
+
+def plan_chunks(cases: Sequence[Case], chunk_size: int) -> list[list[int]]:
+    """Indices of ``cases`` in chunks of at most ``chunk_size``: cases of one timing (timestep,
+    duration, ramp) together, so a chunk is one batch schedule, and within it variant after
+    variant (in order of first appearance), so a chunk compiles few models."""
+    integer("chunk_size", chunk_size, minimum=1)
+    groups: dict[tuple, dict[VehicleParams, list[int]]] = {}
+    for i, case in enumerate(cases):
+        timing = (case.params.timestep, case.duration, case.ramp)
+        groups.setdefault(timing, {}).setdefault(case.params, []).append(i)
+    chunks = []
+    for variants in groups.values():
+        order = [i for members in variants.values() for i in members]
+        chunks += [order[k : k + chunk_size] for k in range(0, len(order), chunk_size)]
+    return chunks
+
+
 @dataclasses.dataclass(frozen=True)
 class SweepResult:
     """A tidy table: one row per simulation, parameters then metrics.
@@ -137,6 +222,8 @@ class SweepResult:
 
     columns: tuple[str, ...]
     rows: tuple[dict[str, Any], ...]
+    skipped: int = dataclasses.field(default=0, compare=False)
+    """Rows a resumed sweep found already written (their cases did not run again)."""
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -174,24 +261,52 @@ class SweepResult:
     def to_csv(self, path: str | Path | None = None) -> str:
         """The table as CSV text (floats with 17 significant digits); written atomically to
         ``path`` when given."""
-        buffer = io.StringIO()
-        writer = csv.writer(buffer, lineterminator="\n")
-        writer.writerow(self.columns)
-        for row in self.rows:
-            writer.writerow([_format(row[name]) for name in self.columns])
-        text = buffer.getvalue()
+        text = csv_text(self.columns, self.rows, header=True)
         if path is not None:
             atomic_write(path, text.encode())
         return text
 
 
-def _format(value: Any) -> str:
-    if isinstance(value, float):
-        return repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else
-                                                         repr(value))  # fmt: skip
-    if isinstance(value, tuple):
-        return " ".join(str(v) for v in value)
-    return str(value)
+class SweepFailed(RuntimeError):
+    """Chunks that failed on a cluster (raised, or kept killing their workers), reported once
+    after every other chunk finished.
+
+    Attributes:
+      table: the `SweepResult` of the rows that finished (also written to the output, if any).
+      failures: (cases, error text) for each failed chunk.
+    """
+
+    def __init__(self, message: str, table: SweepResult, failures: list[tuple[list[Case], str]]):
+        super().__init__(message)
+        self.table = table
+        self.failures = failures
+
+
+def _describe(case: Case) -> str:
+    values = case.axes or (("v_left", case.v_left), ("v_right", case.v_right))
+    return "(" + ", ".join(f"{name}={value!r}" for name, value in values) + ")"
+
+
+def _failure_message(failures: list[tuple[list[Case], str]], finished: int, total: int,
+                     output: str | os.PathLike[str] | None) -> str:  # fmt: skip
+    parts = []
+    for cases, error in failures:
+        shown = ", ".join(_describe(c) for c in cases[:3])
+        more = f" and {len(cases) - 3} more" if len(cases) > 3 else ""
+        parts.append(f"a chunk of {len(cases)} cases {shown}{more} failed ({error})")
+    where = f", written to {os.fspath(output)}" if output is not None else ""
+    again = "; --resume runs the missing cases again" if output is not None else ""
+    return (f"{len(failures)} chunk(s) failed and were not retried: {'; '.join(parts)}; "
+            f"{finished} of {total} rows finished{where}{again}")  # fmt: skip
+
+
+def _text_columns(columns: Sequence[str], cases: Sequence[Case]) -> set[str]:
+    text = set(_TEXT_COLUMNS)
+    for case in cases:
+        for name, value in case.axes:
+            if isinstance(value, str | tuple):
+                text.add(name)
+    return text & set(columns)
 
 
 def run_sweep(
@@ -203,9 +318,13 @@ def run_sweep(
     record_every: int = DEFAULT_RECORD_EVERY,
     nthread: int = 0,
     max_batch: int = MAX_BATCH,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[float, int], None] | None = None,
+    cluster: Any = None,
+    chunk_size: int | None = None,
+    output: str | os.PathLike[str] | None = None,
+    resume: bool = False,
 ) -> SweepResult:
-    """Expand ``grid`` (or take the cases), run them batched and measure each run.
+    """Expand ``grid`` (or take the cases), run them batched in chunks and measure each run.
 
     Args:
       grid: axis -> values (see `expand_grid`), or a list of `Case`.
@@ -213,12 +332,27 @@ def run_sweep(
       duration: run length (s) when the grid has no ``duration`` axis.
       ramp: speed ramp (s) when the grid has no ``ramp`` axis (see `Case`).
       record_every: physics steps between samples.
-      nthread: batch threads (0: all CPUs).
+      nthread: batch threads here (0: all CPUs); on a cluster each chunk runs on one thread
+        (start workers with one thread per core).
       max_batch: most simulations per batch.
-      progress: ``progress(done, total)`` in physics steps.
+      progress: ``progress(done, total)`` in cases of this run (``done`` counts the finished
+        share of a chunk running here, so it may be fractional).
+      cluster: None (run here), ``"local:N"``, ``"tcp://HOST:PORT"`` or a `distributed.Client`
+        (`twowheel_mj.cluster`; needs ``pip install 'twowheel-mj[cluster]'``).
+      chunk_size: cases per chunk (default `MAX_BATCH` here, `cluster.CLUSTER_CHUNK` on a
+        cluster): the grain of writing, of resuming and of work on a cluster.
+      output: a ``.csv`` or ``.parquet`` file written chunk by chunk (`twowheel_mj.sweep_store`).
+      resume: keep the rows already in ``output`` and run only the cases missing there.
 
     Returns:
-      The table, one row per case in grid order.
+      The table, one row per case in grid order (a resumed sweep's earlier rows read back from
+      ``output``; ``skipped`` says how many).
+
+    Raises:
+      ValueError: a bad argument or case (before any run), or an output that cannot be written.
+      ImportError: a cluster without dask.distributed, Parquet without pyarrow.
+      SweepInterrupted: Ctrl-C; ``table`` holds the finished rows (written to ``output``).
+      SweepFailed: chunks failed on the cluster; the others' rows are in ``table`` (and output).
     """
     if isinstance(grid, Mapping):
         cases = expand_grid(grid, base=base, duration=duration, ramp=ramp)
@@ -232,16 +366,113 @@ def run_sweep(
                     f"run_sweep takes a grid (axis -> values) or a list of Case; cases[{i}] is "
                     f"a {type(case).__name__}"
                 )
+    if not cases:
+        raise ValueError("cases must hold at least one Case, got none")
+    integer("nthread", nthread, minimum=0)
+    integer("max_batch", max_batch, minimum=1)
+    if cluster is not None:
+        from twowheel_mj import cluster as dask_cluster
+
+        dask_cluster.parse_cluster(cluster)  # a bad spec fails before any work
+    if chunk_size is None:
+        from twowheel_mj.cluster import CLUSTER_CHUNK
+
+        chunk_size = max_batch if cluster is None else CLUSTER_CHUNK
+    integer("chunk_size", chunk_size, minimum=1)
+    if resume and output is None:
+        raise ValueError("resume needs the output file to resume (output=...)")
+    check_cases(cases, record_every=record_every)
     # every grid axis is a column (speed and radius too, beside the wheel speeds they give)
     extra = sorted({name for case in cases for name, _ in case.axes} - set(CASE_COLUMNS))
-    columns = (*CASE_COLUMNS, *extra, *slip.METRIC_COLUMNS, *RUN_COLUMNS)
+    columns = (*CASE_COLUMNS, *extra, *slip.METRIC_COLUMNS, *RUN_COLUMNS, KEY_COLUMN)
+    store = None
+    if output is not None:
+        store = SweepStore(
+            output, columns, text_columns=_text_columns(columns, cases), resume=resume
+        )
+    keys = [case_key(case, record_every) for case in cases]
+    stored = store.stored_keys() if store is not None and resume else set()
+    todo = [i for i, key in enumerate(keys) if key not in stored]
+    rows: list[dict[str, Any] | None] = [None] * len(cases)
+    failures: list[tuple[list[Case], str]] = []
+    done = [0]
+    total = len(todo)
+    chunks = [[todo[k] for k in chunk] for chunk in plan_chunks([cases[i] for i in todo],
+                                                                 chunk_size)]  # fmt: skip
+
+    def take(indices: Sequence[int], chunk_rows: Sequence[dict[str, Any] | None]) -> None:
+        finished = [(i, row) for i, row in zip(indices, chunk_rows, strict=True) if row]
+        for i, row in finished:
+            rows[i] = row
+        if store is not None:
+            store.write_chunk([row for _, row in finished])
+        done[0] += len(finished)
+        if progress is not None:
+            progress(done[0], total)
+
+    def table() -> SweepResult:
+        if store is not None:
+            store.finish(keys)
+            missing = [keys[i] for i, row in enumerate(rows) if row is None and keys[i] in stored]
+            if missing:
+                found = store.read_rows(missing)
+                for i, key in enumerate(keys):
+                    if rows[i] is None and key in found:
+                        rows[i] = found[key]
+        finished = tuple(row for row in rows if row is not None)
+        return SweepResult(columns, finished, skipped=len(cases) - total)
+
     try:
-        runs = run_cases(
-            cases, record_every=record_every, nthread=nthread, max_batch=max_batch,
-            progress=progress,
+        if progress is not None and total:
+            progress(0, total)
+        if cluster is None:
+            _run_here(cases, chunks, take, record_every, nthread, max_batch, progress, done, total)
+        else:
+            _run_on_cluster(cluster, cases, chunks, take, failures, record_every, max_batch)
+    except KeyboardInterrupt as stop:
+        interrupted = stop if isinstance(stop, SweepInterrupted) else SweepInterrupted([])
+        interrupted.table = table()
+        raise interrupted from None
+    result = table()
+    if failures:
+        raise SweepFailed(
+            _failure_message(failures, len(result) - result.skipped, total, output), result,
+            failures,
         )  # fmt: skip
-    except SweepInterrupted as interrupted:
-        finished = tuple(_row(run) for run in interrupted.results if run is not None)
-        interrupted.table = SweepResult(columns, finished)
-        raise
-    return SweepResult(columns, tuple(_row(run) for run in runs))
+    return result
+
+
+def _run_here(cases, chunks, take, record_every, nthread, max_batch, progress, done, total):
+    """The chunks one after the other in this process (``nthread`` batch threads)."""
+    size = [0]
+
+    def within(steps: int, steps_total: int) -> None:
+        if progress is not None and steps < steps_total:  # the chunk's end is take()'s
+            progress(done[0] + size[0] * steps / steps_total, total)
+
+    for chunk in chunks:
+        size[0] = len(chunk)
+        try:
+            chunk_rows = run_chunk([cases[i] for i in chunk], record_every, nthread, max_batch,
+                                   within)  # fmt: skip
+        except SweepInterrupted as interrupted:  # keep the runs of this chunk that finished
+            take(chunk, _keyed_rows(interrupted.results, record_every))
+            raise
+        take(chunk, chunk_rows)
+
+
+def _run_on_cluster(cluster, cases, chunks, take, failures, record_every, max_batch):
+    """The chunks on a Dask cluster, each on one worker thread; failures collected."""
+    from twowheel_mj import cluster as dask_cluster
+
+    payloads = [([cases[i] for i in chunk], record_every, 1, max_batch) for chunk in chunks]
+
+    def on_failure(failure: dask_cluster.ChunkFailure) -> None:
+        failures.append(([cases[i] for i in chunks[failure.index]], failure.error))
+
+    with dask_cluster.connect(cluster) as client:
+        dask_cluster.run_chunks(
+            client, run_chunk, payloads,
+            on_result=lambda index, chunk_rows: take(chunks[index], chunk_rows),
+            on_failure=on_failure,
+        )  # fmt: skip

@@ -8,8 +8,15 @@ Grid on the command line (each ``--grid`` one axis) or in a JSON file::
 VALUES is a comma list (``0.2,0.5,1`` or ``elliptic,pyramidal``) or ``start:stop:count``
 (``count`` evenly spaced numbers, both ends included). The JSON file holds
 ``{"grid": {axis: [values]}, "duration": s, "ramp": s, "vehicle": "paper", "record_every": n}``
-(all but ``grid`` optional; command-line options override them). A progress bar goes to stderr;
-the CSV is written atomically (to stdout without ``--output``).
+(all but ``grid`` optional; command-line options override them). Progress (cases done, rate,
+ETA) goes to stderr on a terminal, unless ``--quiet``.
+
+``-o FILE.csv`` or ``-o FILE.parquet`` is written chunk by chunk (every finished chunk at once,
+whole, in ``FILE.parts/``; assembled into FILE at the end or on Ctrl-C); ``--resume`` runs only
+the cases missing from it. Without ``-o`` the CSV goes to stdout at the end. ``--cluster
+local:4`` or ``--cluster tcp://HOST:8786`` runs the chunks on Dask workers (docs/cluster.md)::
+
+    twowheel-mj sweep --file grid.json -o map.parquet --cluster tcp://login1:8786 --resume
 """
 
 from __future__ import annotations
@@ -17,7 +24,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 from typing import Any
 
 from twowheel_mj.commands._common import PRESETS
@@ -43,8 +49,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--vehicle", choices=PRESETS, default=None, help="preset (paper)")
     parser.add_argument("--record-every", type=int, default=None, help="steps per sample (5)")
     parser.add_argument("--threads", type=int, default=0, help="batch threads (0: all CPUs)")
-    parser.add_argument("-o", "--output", metavar="FILE.csv", help="CSV file (default stdout)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "-o", "--output", metavar="FILE.csv|FILE.parquet",
+        help="table file, written chunk by chunk (default: CSV to stdout at the end)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--resume", action="store_true",
+        help="keep the rows already in --output and run only the missing cases",
+    )  # fmt: skip
+    parser.add_argument(
+        "--cluster", metavar="local:N|tcp://HOST:PORT",
+        help="run the chunks on a Dask cluster (pip install 'twowheel-mj[cluster]')",
+    )  # fmt: skip
+    parser.add_argument(
+        "--chunk-size", type=int, default=None, metavar="N",
+        help="cases per chunk: the grain of output and of cluster work (128; 32 on a cluster)",
+    )  # fmt: skip
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
     parser.set_defaults(handler=run)
 
 
@@ -118,41 +139,6 @@ def load_grid_file(path: str) -> dict[str, Any]:
     return data
 
 
-class ProgressBar:
-    """A one-line bar on stderr, redrawn at most 10 times a second."""
-
-    def __init__(self, n_sims: int, *, stream=None, width: int = 30):
-        # sys.stderr looked up now, not at import: it may have been replaced since.
-        self.n_sims, self.width = n_sims, width
-        self.stream = sys.stderr if stream is None else stream
-        self.start = time.perf_counter()
-        self.last = -1.0
-        self.finished = False
-
-    def __call__(self, done: int, total: int) -> None:
-        now = time.perf_counter()
-        if self.finished or (done < total and now - self.last < 0.1):
-            return
-        self.finished = done >= total
-        self.last = now
-        share = done / total if total else 1.0
-        filled = int(round(self.width * share))
-        self.stream.write(
-            f"\rsweep [{'#' * filled}{'.' * (self.width - filled)}] {100 * share:5.1f}% "
-            f"of {self.n_sims} sims, {now - self.start:6.1f} s"
-        )
-        if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-    def end_line(self) -> None:
-        """End a half-drawn bar's line (before an interrupt message)."""
-        if self.last >= 0 and not self.finished:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.finished = True
-
-
 def run(args: argparse.Namespace) -> int:
     settings: dict[str, Any] = {}
     grid: dict[str, Any] = {}
@@ -173,36 +159,51 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.threads < 0:
         raise ValueError(f"--threads must be >= 0 (0: all CPUs), got {args.threads}")
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise ValueError(f"--chunk-size must be >= 1, got {args.chunk_size}")
+    if args.resume and args.output is None:
+        raise ValueError("--resume needs -o FILE (the output to resume)")
 
     from twowheel_mj import sweep
-    from twowheel_mj.outputs import check_output_file
+    from twowheel_mj.progress import SweepProgress
     from twowheel_mj.vehicle import VehicleParams
 
-    if args.output is not None:  # fail on a bad output before the runs, not after
-        check_output_file(args.output)
     base = getattr(VehicleParams, preset)()
     cases = sweep.expand_grid(grid, base=base, duration=duration, ramp=ramp)
-    bar = None if args.quiet else ProgressBar(len(cases))
+    bar = SweepProgress() if SweepProgress.wanted(args.quiet) else None
     try:
         result = sweep.run_sweep(
-            cases, record_every=record_every, nthread=args.threads, progress=bar
-        )
+            cases, record_every=record_every, nthread=args.threads, progress=bar,
+            cluster=args.cluster, chunk_size=args.chunk_size, output=args.output,
+            resume=args.resume,
+        )  # fmt: skip
+    except ImportError as missing:  # dask or pyarrow: one line naming the extra
+        raise ValueError(str(missing)) from None
     except KeyboardInterrupt as interrupted:
         if bar is not None:
             bar.end_line()
-        # Keep what finished: a CSV of complete rows (grid order, unfinished cases left out).
         table = getattr(interrupted, "table", None)
         if args.output is not None and table is not None and len(table):
-            table.to_csv(args.output)
             interrupted.note = (
-                f"wrote the {len(table)} finished rows of {len(cases)} to {args.output}"
+                f"{args.output} holds the {len(table)} finished rows of {len(cases)}; "
+                "--resume finishes it"
             )
         raise
-    if args.output is not None:
-        result.to_csv(args.output)
-        failed = sum(row["status"] != "ok" for row in result.rows)
+    except sweep.SweepFailed as failed:
+        if bar is not None:
+            bar.end_line()
+        print(f"twowheel-mj sweep: error: {failed}", file=sys.stderr)
+        return 1
+    if result.skipped:
         print(
-            f"wrote {len(result)} rows ({failed} stopped early) to {args.output}",
+            f"resumed: {result.skipped} of {len(cases)} cases were already in {args.output}, "
+            f"ran {len(cases) - result.skipped}",
+            file=sys.stderr,
+        )
+    if args.output is not None:
+        stopped = sum(row["status"] != "ok" for row in result.rows)
+        print(
+            f"wrote {len(result)} rows ({stopped} stopped early) to {args.output}",
             file=sys.stderr,
         )
     else:
