@@ -11,6 +11,10 @@ the vehicle variants.
 Part 2 times the whole 1,000-simulation slip map (10 CoM heights x 10 frictions x 10 speeds,
 10 s each): grid, compile, settle, run, metrics. Targets: batch >= 1.7x serial on this
 2-core machine; the map in <= 60 s.
+Part 3 times half the map (500 runs) through `run_sweep` as it runs now, in chunks of
+`MAX_BATCH` cases (checked up front, each chunk's rows written as it ends) against the same
+cases in one `run_cases` call measured after it (the sweep before chunking), interleaved, best
+of 2. Target: the chunked path >= 0.97 of the one-call throughput.
 """
 
 from __future__ import annotations
@@ -55,6 +59,19 @@ def batched(cases: list[sweep.Case], nthread: int) -> float:
     return time.perf_counter() - start
 
 
+def one_call(cases: list[sweep.Case]) -> float:
+    """The sweep before chunking: every case in one `run_cases`, then every row measured."""
+    start = time.perf_counter()
+    [sweep._row(run) for run in sweep.run_cases(cases)]
+    return time.perf_counter() - start
+
+
+def chunked(cases: list[sweep.Case]) -> float:
+    start = time.perf_counter()
+    sweep.run_sweep(cases)
+    return time.perf_counter() - start
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer and shorter runs")
@@ -92,6 +109,17 @@ def main() -> None:
     print(f"part 2: slip map of {len(result)} runs x {duration:g} s: {wall:.1f} s wall "
           f"({stopped} stopped early by a flip), target <= 60 s: "
           f"{'met' if wall <= 60 else 'MISSED'}")  # fmt: skip
+
+    half = cases[::2] if not args.quick else cases[::20]
+    pair: dict[str, list[float]] = {"one": [], "chunked": []}
+    for _ in range(2):
+        pair["one"].append(one_call(half))
+        pair["chunked"].append(chunked(half))
+    t_one, t_chunked = min(pair["one"]), min(pair["chunked"])
+    ratio = t_one / t_chunked
+    print(f"part 3: {len(half)} runs: one run_cases call {t_one:.1f} s, run_sweep in chunks of "
+          f"{sweep.MAX_BATCH} {t_chunked:.1f} s: {ratio:.3f} of the one-call throughput "
+          f"(target >= 0.97): {'met' if ratio >= 0.97 else 'MISSED'}")  # fmt: skip
 
 
 if __name__ == "__main__":

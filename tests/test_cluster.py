@@ -138,9 +138,13 @@ def test_a_killed_worker_loses_no_row(client, cases, local, tmp_path):
     assert table["yaw_rate_measured"].to_pylist() == list(local.column("yaw_rate_measured"))
 
 
+STEPS = round(DURATION / VehicleParams().timestep)
+"""Physics steps of one case (progress counts them)."""
+
+
 def _interrupt_after(rows: int):
     def progress(done: float, total: int) -> None:
-        if done >= rows:
+        if done >= rows * STEPS:
             raise KeyboardInterrupt
 
     return progress
@@ -163,7 +167,7 @@ def test_a_crash_keeps_the_finished_chunks_for_resume(cases, local, tmp_path):
     out = tmp_path / "map.csv"
 
     def crash(done: float, total: int) -> None:  # no clean-up runs, as after kill -9
-        if done >= 8:
+        if done >= 8 * STEPS:
             raise SystemError("crash")
 
     with pytest.raises(SystemError):
@@ -209,7 +213,7 @@ def test_cli_resume_says_how_many_it_skipped(tmp_path, capsys):
     # v_left = 1 is there already; v_left = 2 is new
     assert cli.main(["sweep", "--grid", "v_left=1,2", *options, "--resume"]) == 0
     err = capsys.readouterr().err
-    assert "resumed: 1 of 2 cases were already in" in err and "ran 1" in err
+    assert "resuming: 1 of 2 cases are already in" in err and "running 1" in err
     assert len(_cells(out)) == 3
 
 

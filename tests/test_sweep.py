@@ -158,7 +158,7 @@ def test_cli_writes_csv_with_progress_on_a_terminal_only(tmp_path, capsys, monke
                        "1", "-o", str(out)])  # fmt: skip
     captured = capsys.readouterr()
     assert status == 0, captured.err
-    drawn = "sweep 2/2 cases 100.0%" in captured.err and "cases/s" in captured.err
+    drawn = "sweep [" in captured.err and "100.0%  2/2 cases" in captured.err
     assert drawn == terminal, captured.err
     assert len(out.read_text().splitlines()) == 3
     assert not (tmp_path / "out.csv.parts").exists()  # assembled, the chunks' folder gone
@@ -166,13 +166,15 @@ def test_cli_writes_csv_with_progress_on_a_terminal_only(tmp_path, capsys, monke
 
 def test_progress_counts_cases_with_rate_and_eta():
     stream = io.StringIO()
-    bar = SweepProgress(stream=stream)
-    bar.start -= 10.0  # 10 s ago: 25 of 100 cases is 2.5 cases/s, 75 left is 30 s
-    bar(25, 100)
-    assert "sweep  25/100 cases  25.0%" in stream.getvalue()
-    assert "2.5 cases/s" in stream.getvalue() and "ETA 30 s" in stream.getvalue()
-    bar(100, 100)
-    assert stream.getvalue().endswith("\n") and "in 10 s" in stream.getvalue()
+    bar = SweepProgress(100, stream=stream, enabled=True)
+    bar.start -= 10.0  # 10 s ago: a quarter of the steps is 25 cases, 2.5 cases/s, 30 s left
+    bar(2500, 10_000)
+    line = stream.getvalue()
+    assert " 25.0%   25/100 cases     2.5 cases/s  ETA 30 s" in line, line
+    bar.start_run(50, 50)  # resumed: this run makes 50 cases
+    bar(10_000, 10_000)
+    assert stream.getvalue().endswith("\n") and "50/50 cases" in stream.getvalue()
+    assert not SweepProgress(1, stream=io.StringIO()).enabled  # not a terminal: nothing drawn
 
 
 def test_cli_reads_a_json_grid(tmp_path, capsys):

@@ -51,8 +51,9 @@ MAX_BATCH = 128
 interrupted sweep keeps its finished rows (`SweepInterrupted`)."""
 
 MAX_SWEEP_RECORD_BYTES = 2 * 2**30
-"""Most memory the recordings of one sweep may take together (bytes): every run's trajectory
-is kept until its row is measured; 2 GiB holds a 1,000-run map of 10 s runs eight times over."""
+"""Most memory the recordings of one `run_cases` call may take together (bytes): every run's
+trajectory is kept until its row is measured; 2 GiB holds a 1,000-run map of 10 s runs eight
+times over. `twowheel_mj.sweep.run_sweep` calls it once per chunk, so the limit is a chunk's."""
 
 
 class SweepInterrupted(KeyboardInterrupt):

@@ -1,10 +1,11 @@
 """A sweep's progress line on stderr: cases done of the total, the rate, and the time left.
 
-    sweep  412/1000 cases  41.2%  [############..................]  21.3 cases/s  ETA 27 s
+    sweep [############..................]  41.2%  412/1000 cases   21.3 cases/s  ETA 27 s
 
-Drawn only on a terminal (`SweepProgress.wanted`): a log file or a pipe gets no carriage
-returns. The rate is that of this run (cases resumed from an earlier one are not counted), and
-the ETA is the cases left at that rate.
+`twowheel_mj.sweep.run_sweep` reports progress in physics steps (a chunk's steps as it runs
+here, or when it comes back from a cluster); the line shows them as cases (the finished share of
+the work times the cases of this run), the rate in cases per second since the start, and the
+time left at that rate. Drawn only on a terminal: a log file or a pipe gets no carriage returns.
 """
 
 from __future__ import annotations
@@ -33,38 +34,44 @@ class SweepProgress:
     a second, with a final line at 100%.
 
     Args:
+      n_cases: the cases this run holds (`start_run` corrects it for a resumed sweep).
       stream: where to draw (default ``sys.stderr``, looked up when made).
       width: characters of the bar.
+      enabled: draw at all (default: only if ``stream`` is a terminal).
     """
 
-    def __init__(self, *, stream: TextIO | None = None, width: int = 30):
+    def __init__(self, n_cases: int, *, stream: TextIO | None = None, width: int = 30,
+                 enabled: bool | None = None):  # fmt: skip
+        self.n_cases = n_cases
         self.stream = sys.stderr if stream is None else stream
         self.width = width
+        if enabled is None:
+            isatty = getattr(self.stream, "isatty", None)
+            enabled = callable(isatty) and bool(isatty())
+        self.enabled = enabled
         self.start = time.perf_counter()
         self.last = -1.0
         self.finished = False
 
-    @staticmethod
-    def wanted(quiet: bool, stream: TextIO | None = None) -> bool:
-        """Whether to draw: not ``quiet`` and ``stream`` (default stderr) is a terminal."""
-        stream = sys.stderr if stream is None else stream
-        isatty = getattr(stream, "isatty", None)
-        return not quiet and callable(isatty) and bool(isatty())
+    def start_run(self, to_run: int, skipped: int) -> None:
+        """`run_sweep`'s ``on_start``: count only the cases this run makes."""
+        self.n_cases = to_run
 
-    def __call__(self, done: float, total: int) -> None:
+    def __call__(self, done: float, total: float) -> None:
         now = time.perf_counter()
-        if self.finished or (done < total and now - self.last < 0.1):
+        if not self.enabled or self.finished or (done < total and now - self.last < 0.1):
             return
         self.finished = done >= total
         self.last = now
         share = done / total if total else 1.0
         filled = int(round(self.width * share))
         elapsed = now - self.start
-        rate = done / elapsed if elapsed > 0 else 0.0
-        eta = (total - done) / rate if rate > 0 else float("inf")
+        cases = share * self.n_cases
+        rate = cases / elapsed if elapsed > 0 else 0.0
+        eta = (1 - share) * elapsed / share if share > 0 else float("inf")
         self.stream.write(
-            f"\rsweep {int(done):>{len(str(total))}}/{total} cases {100 * share:5.1f}% "
-            f"[{'#' * filled}{'.' * (self.width - filled)}] {rate:6.1f} cases/s  "
+            f"\rsweep [{'#' * filled}{'.' * (self.width - filled)}] {100 * share:5.1f}%  "
+            f"{int(cases):>{len(str(self.n_cases))}}/{self.n_cases} cases {rate:7.1f} cases/s  "
             + (f"in {format_seconds(elapsed)}" if self.finished else f"ETA {format_seconds(eta)}")
             + "   "
         )

@@ -319,6 +319,7 @@ def run_sweep(
     nthread: int = 0,
     max_batch: int = MAX_BATCH,
     progress: Callable[[float, int], None] | None = None,
+    on_start: Callable[[int, int], None] | None = None,
     cluster: Any = None,
     chunk_size: int | None = None,
     output: str | os.PathLike[str] | None = None,
@@ -335,8 +336,10 @@ def run_sweep(
       nthread: batch threads here (0: all CPUs); on a cluster each chunk runs on one thread
         (start workers with one thread per core).
       max_batch: most simulations per batch.
-      progress: ``progress(done, total)`` in cases of this run (``done`` counts the finished
-        share of a chunk running here, so it may be fractional).
+      progress: ``progress(done, total)`` in physics steps of the cases this call runs (``done``
+        may be fractional: the finished share of a chunk running here).
+      on_start: ``on_start(to_run, skipped)`` once before any run: the cases this call runs,
+        and those a resumed sweep found already in ``output``.
       cluster: None (run here), ``"local:N"``, ``"tcp://HOST:PORT"`` or a `distributed.Client`
         (`twowheel_mj.cluster`; needs ``pip install 'twowheel-mj[cluster]'``).
       chunk_size: cases per chunk (default `MAX_BATCH` here, `cluster.CLUSTER_CHUNK` on a
@@ -395,18 +398,19 @@ def run_sweep(
     todo = [i for i, key in enumerate(keys) if key not in stored]
     rows: list[dict[str, Any] | None] = [None] * len(cases)
     failures: list[tuple[list[Case], str]] = []
+    steps = [round(case.duration / case.params.timestep) for case in cases]
     done = [0]
-    total = len(todo)
+    total = sum(steps[i] for i in todo)
     chunks = [[todo[k] for k in chunk] for chunk in plan_chunks([cases[i] for i in todo],
                                                                  chunk_size)]  # fmt: skip
 
     def take(indices: Sequence[int], chunk_rows: Sequence[dict[str, Any] | None]) -> None:
         finished = [(i, row) for i, row in zip(indices, chunk_rows, strict=True) if row]
+        if store is not None:  # first: the table holds what the output holds
+            store.write_chunk([row for _, row in finished])
         for i, row in finished:
             rows[i] = row
-        if store is not None:
-            store.write_chunk([row for _, row in finished])
-        done[0] += len(finished)
+        done[0] += sum(steps[i] for i, _ in finished)
         if progress is not None:
             progress(done[0], total)
 
@@ -420,13 +424,18 @@ def run_sweep(
                     if rows[i] is None and key in found:
                         rows[i] = found[key]
         finished = tuple(row for row in rows if row is not None)
-        return SweepResult(columns, finished, skipped=len(cases) - total)
+        return SweepResult(columns, finished, skipped=len(cases) - len(todo))
 
+    if on_start is not None:
+        on_start(len(todo), len(cases) - len(todo))
     try:
         if progress is not None and total:
             progress(0, total)
-        if cluster is None:
-            _run_here(cases, chunks, take, record_every, nthread, max_batch, progress, done, total)
+        if not chunks:
+            pass  # a resumed sweep that was complete: no cluster to start
+        elif cluster is None:
+            _run_here(cases, chunks, take, record_every, nthread, max_batch, progress,
+                      lambda chunk: (done[0], sum(steps[i] for i in chunk), total))  # fmt: skip
         else:
             _run_on_cluster(cluster, cases, chunks, take, failures, record_every, max_batch)
     except KeyboardInterrupt as stop:
@@ -436,22 +445,24 @@ def run_sweep(
     result = table()
     if failures:
         raise SweepFailed(
-            _failure_message(failures, len(result) - result.skipped, total, output), result,
+            _failure_message(failures, len(result) - result.skipped, len(todo), output), result,
             failures,
         )  # fmt: skip
     return result
 
 
-def _run_here(cases, chunks, take, record_every, nthread, max_batch, progress, done, total):
-    """The chunks one after the other in this process (``nthread`` batch threads)."""
-    size = [0]
+def _run_here(cases, chunks, take, record_every, nthread, max_batch, progress, position):
+    """The chunks one after the other in this process (``nthread`` batch threads);
+    ``position(chunk)`` is (steps done before it, its steps, the sweep's steps)."""
+    now = [(0, 0, 0)]
 
     def within(steps: int, steps_total: int) -> None:
+        before, chunk_steps, total = now[0]
         if progress is not None and steps < steps_total:  # the chunk's end is take()'s
-            progress(done[0] + size[0] * steps / steps_total, total)
+            progress(before + chunk_steps * steps / steps_total, total)
 
     for chunk in chunks:
-        size[0] = len(chunk)
+        now[0] = position(chunk)
         try:
             chunk_rows = run_chunk([cases[i] for i in chunk], record_every, nthread, max_batch,
                                    within)  # fmt: skip

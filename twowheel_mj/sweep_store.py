@@ -27,7 +27,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from twowheel_mj.outputs import OutputError, check_output_file, is_temporary, writing
+from twowheel_mj.outputs import atomic_write, check_output_file, created_folder, is_temporary
 
 __all__ = ["KEY_COLUMN", "PARTS_SUFFIX", "SweepStore", "format_value", "require_pyarrow"]
 
@@ -94,7 +94,7 @@ class SweepStore:
         text_columns: Iterable[str] = (),
         resume: bool = False,
     ):
-        self.path = check_output_file(path, what="sweep output")
+        self.path = check_output_file(path)
         self.columns = tuple(columns)
         if KEY_COLUMN not in self.columns:
             raise ValueError(f"a sweep store needs a {KEY_COLUMN!r} column")
@@ -195,21 +195,20 @@ class SweepStore:
         """Write one chunk's rows as a new part file, whole or not at all."""
         if not rows:
             return
-        try:
-            self.parts.mkdir(exist_ok=True)
-        except OSError as error:
-            raise OutputError(f"cannot create {str(self.parts)!r}: {error.strerror}") from None
-        self._count += 1
-        target = self.parts / f"part-{self._count:06d}{self.suffix}"
-        with writing(target, what="sweep chunk") as temporary:
-            self._write(temporary, rows)
+        # the first chunk makes the folder; it goes again if that chunk cannot be written
+        with created_folder(self.parts, what="sweep parts folder"):
+            self._count += 1
+            target = self.parts / f"part-{self._count:06d}{self.suffix}"
+            if self.parquet:
+                atomic_write(target, self._parquet_bytes(self._arrow(rows)))
+            else:
+                atomic_write(target, csv_text(self.columns, rows, header=True).encode())
 
-    def _write(self, path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
-        if not self.parquet:
-            path.write_text(csv_text(self.columns, rows, header=True))
-            return
+    def _parquet_bytes(self, table) -> bytes:
         pyarrow, parquet = require_pyarrow()
-        parquet.write_table(self._arrow(rows), path)
+        sink = pyarrow.BufferOutputStream()
+        parquet.write_table(table, sink)
+        return sink.getvalue().to_pybytes()
 
     def _arrow(self, rows: Sequence[Mapping[str, Any]]):
         pyarrow, _ = require_pyarrow()
@@ -227,6 +226,7 @@ class SweepStore:
         order, then any others as found; remove the parts folder. Returns the rows written."""
         sources = self._all_sources()
         if not sources:
+            shutil.rmtree(self.parts, ignore_errors=True)  # made for a chunk that never came
             return 0
         if self.parquet:
             count = self._finish_parquet(sources, order)
@@ -237,13 +237,14 @@ class SweepStore:
         return count
 
     def _ordered(self, keys: Sequence[str], order: Sequence[str]) -> list[int]:
-        """Indices into ``keys`` (first of each key only): ``order``'s first, then the rest."""
+        """Indices into ``keys`` (the first row of each key): those of ``order``, in its order,
+        then the others as found."""
         first: dict[str, int] = {}
         for i, key in enumerate(keys):
             first.setdefault(key, i)
-        rank = {key: i for i, key in enumerate(order)}
-        ours = sorted((k for k in first if k in rank), key=rank.__getitem__)
-        others = [k for k in first if k not in rank]
+        wanted = set(order)
+        ours = [k for k in order if k in first]  # a case given twice has its row twice
+        others = [k for k in first if k not in wanted]
         return [first[k] for k in (*ours, *others)]
 
     def _finish_csv(self, sources: list[Path], order: Sequence[str]) -> int:
@@ -254,14 +255,12 @@ class SweepStore:
         writer = csv.writer(buffer, lineterminator="\n")
         writer.writerow(self.columns)
         writer.writerows(cells[i] for i in picked)  # the parts' own text, cell for cell
-        with writing(self.path, what="sweep output") as temporary:
-            temporary.write_text(buffer.getvalue())
+        atomic_write(self.path, buffer.getvalue().encode())
         return len(picked)
 
     def _finish_parquet(self, sources: list[Path], order: Sequence[str]) -> int:
         pyarrow, parquet = require_pyarrow()
         table = pyarrow.concat_tables(parquet.read_table(source) for source in sources)
         picked = self._ordered(table[KEY_COLUMN].to_pylist(), order)
-        with writing(self.path, what="sweep output") as temporary:
-            parquet.write_table(table.take(pyarrow.array(picked, pyarrow.int64())), temporary)
+        atomic_write(self.path, self._parquet_bytes(table.take(pyarrow.array(picked))))
         return len(picked)

@@ -27,6 +27,7 @@ import sys
 from typing import Any
 
 from twowheel_mj.commands._common import PRESETS
+from twowheel_mj.progress import SweepProgress as ProgressBar
 
 _FILE_KEYS = {"grid", "duration", "ramp", "vehicle", "record_every"}
 
@@ -165,17 +166,27 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--resume needs -o FILE (the output to resume)")
 
     from twowheel_mj import sweep
-    from twowheel_mj.progress import SweepProgress
     from twowheel_mj.vehicle import VehicleParams
 
     base = getattr(VehicleParams, preset)()
     cases = sweep.expand_grid(grid, base=base, duration=duration, ramp=ramp)
-    bar = SweepProgress() if SweepProgress.wanted(args.quiet) else None
+    bar = None if args.quiet else ProgressBar(len(cases))  # draws only on a terminal
+
+    def started(to_run: int, skipped: int) -> None:
+        if skipped:
+            print(
+                f"resuming: {skipped} of {len(cases)} cases are already in {args.output}; "
+                f"running {to_run}",
+                file=sys.stderr,
+            )
+        if bar is not None and hasattr(bar, "start_run"):
+            bar.start_run(to_run, skipped)
+
     try:
         result = sweep.run_sweep(
             cases, record_every=record_every, nthread=args.threads, progress=bar,
-            cluster=args.cluster, chunk_size=args.chunk_size, output=args.output,
-            resume=args.resume,
+            on_start=started, cluster=args.cluster, chunk_size=args.chunk_size,
+            output=args.output, resume=args.resume,
         )  # fmt: skip
     except ImportError as missing:  # dask or pyarrow: one line naming the extra
         raise ValueError(str(missing)) from None
@@ -194,12 +205,6 @@ def run(args: argparse.Namespace) -> int:
             bar.end_line()
         print(f"twowheel-mj sweep: error: {failed}", file=sys.stderr)
         return 1
-    if result.skipped:
-        print(
-            f"resumed: {result.skipped} of {len(cases)} cases were already in {args.output}, "
-            f"ran {len(cases) - result.skipped}",
-            file=sys.stderr,
-        )
     if args.output is not None:
         stopped = sum(row["status"] != "ok" for row in result.rows)
         print(

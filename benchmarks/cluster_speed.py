@@ -1,0 +1,201 @@
+"""The sweep on a Dask cluster against the local batch: scale-out, chunk size, memory.
+
+    . .venv/bin/activate
+    python benchmarks/cluster_speed.py            # about 10 min on 2 cores
+    python benchmarks/cluster_speed.py --quick    # smaller, for a smoke test
+
+Part 1 runs the 1,000-run slip map of benchmarks/sweep_speed.py (10 s runs) side by side in one
+process, interleaved, best of 2: the local batch on 2 threads (``run_sweep(nthread=2)``) and a
+``LocalCluster`` of 2 single-threaded worker processes (``run_sweep(cluster=client)``, the
+default chunk size). The cluster is started before the clock starts (its start-up is printed
+apart). Target: the cluster >= 0.85 of the local throughput.
+Part 2 times a 256-run slice of the map on that cluster at several chunk sizes: runs per second,
+and the cost per chunk that the smallest chunks reveal.
+Part 3 runs 20,000 short runs (1 s simulated each: 20,000 runs of 10 s would take ~7 min on 2
+cores) on a scheduler and 2 workers started as their own processes (``dask scheduler``, ``dask
+worker``, reached at their tcp:// address as on a real cluster), written to a Parquet file chunk
+by chunk, and samples the scheduler's and this client's resident memory (MiB) every 2 s. The
+returned table (20,000 rows) is held by the client; its own size is printed beside.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import logging
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from sweep_speed import MAP_GRID  # noqa: E402
+
+from twowheel_mj import sweep  # noqa: E402
+from twowheel_mj.cluster import CLUSTER_CHUNK  # noqa: E402
+from twowheel_mj.vehicle import VehicleParams  # noqa: E402
+
+MIB = 2**20
+
+
+def _rss() -> float:
+    import psutil
+
+    return psutil.Process().memory_info().rss / MIB
+
+
+def _timed(cases, **options) -> float:
+    start = time.perf_counter()
+    sweep.run_sweep(cases, **options)
+    return time.perf_counter() - start
+
+
+def part1(client, cases) -> None:
+    times: dict[str, list[float]] = {"local": [], "cluster": []}
+    for _ in range(2):  # interleaved: the machine may be shared; the best run is least disturbed
+        times["local"].append(_timed(cases, nthread=2))
+        times["cluster"].append(_timed(cases, cluster=client))
+    local, cluster = min(times["local"]), min(times["cluster"])
+    print(f"part 1: {len(cases)} runs x {cases[0].duration:g} s, chunks of {CLUSTER_CHUNK}")
+    print(f"  local batch, 2 threads       {local:6.1f} s  {len(cases) / local:6.1f} runs/s")
+    print(f"  LocalCluster, 2 x 1 thread   {cluster:6.1f} s  {len(cases) / cluster:6.1f} runs/s")
+    ratio = local / cluster
+    print(f"  scale-out efficiency: {ratio:.3f} of the local throughput (target >= 0.85): "
+          f"{'met' if ratio >= 0.85 else 'MISSED'}")  # fmt: skip
+
+
+def part2(client, cases, sizes) -> None:
+    print(f"part 2: {len(cases)} runs x {cases[0].duration:g} s on the cluster, by chunk size")
+    rates = {}
+    for size in sizes:
+        seconds = _timed(cases, cluster=client, chunk_size=size)
+        rates[size] = len(cases) / seconds
+        chunks = len(sweep.plan_chunks(cases, size))
+        print(f"  chunk {size:4d}: {chunks:4d} chunks  {seconds:6.1f} s  {rates[size]:6.1f} runs/s")
+    best = max(rates, key=rates.get)
+    small = min(sizes)
+    n_small, n_best = (len(sweep.plan_chunks(cases, s)) for s in (small, best))
+    if n_small > n_best:  # 2 workers share the extra chunks' cost
+        extra = 2 * (len(cases) / rates[small] - len(cases) / rates[best]) / (n_small - n_best)
+        print(f"  cost per chunk (chunk {small} vs {best}): {1000 * extra:.0f} ms")
+    print(f"  best: chunk {best} ({rates[best]:.1f} runs/s); default {CLUSTER_CHUNK}: "
+          f"{rates.get(CLUSTER_CHUNK, float('nan')):.1f} runs/s")  # fmt: skip
+
+
+@contextlib.contextmanager
+def scheduler_and_workers(folder: Path):
+    """A scheduler and 2 single-threaded workers as their own processes (``dask scheduler``,
+    ``dask worker``, as on a real cluster), on localhost; yields the scheduler's address."""
+    file = folder / "scheduler.json"
+    python = sys.executable
+    scheduler = subprocess.Popen(
+        [python, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+         "--no-dashboard", "--scheduler-file", str(file)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    workers = None
+    try:
+        for _ in range(300):
+            if file.exists() and file.stat().st_size:
+                break
+            time.sleep(0.1)
+        address = json.loads(file.read_text())["address"]
+        workers = subprocess.Popen(
+            [python, "-m", "distributed.cli.dask_worker", address, "--nworkers", "2",
+             "--nthreads", "1", "--no-dashboard"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        yield address
+    finally:
+        for process in (workers, scheduler):
+            if process is not None:
+                process.terminate()
+                process.wait(timeout=30)
+
+
+def part3(count: int) -> None:
+    import distributed
+
+    speeds = int(round(count / 200))
+    grid = {"com_height": list(np.linspace(0.4, 3.1, 10)),
+            "friction": list(np.linspace(0.2, 1.55, 20)), "radius": [3.6],
+            "speed": list(np.linspace(1.0, 6.9, speeds))}  # fmt: skip
+    cases = sweep.expand_grid(grid, base=VehicleParams.plain_servo(), duration=1.0)
+    import pyarrow.parquet  # noqa: F401  (imported before the first sample, not during)
+
+    with (
+        tempfile.TemporaryDirectory() as name,
+        scheduler_and_workers(Path(name)) as address,
+        distributed.Client(address) as client,
+    ):
+        client.wait_for_workers(2, timeout=60)
+        samples: list[tuple[float, float, float]] = []  # (cases done, scheduler, client) MiB
+        last = [0.0]
+
+        def sample(done: float, total: int) -> None:
+            now = time.perf_counter()
+            if now - last[0] >= 2.0 or done >= total:
+                last[0] = now
+                samples.append((done, client.run_on_scheduler(_rss), _rss()))
+
+        began = time.perf_counter()
+        output = Path(name) / "map.parquet"
+        result = sweep.run_sweep(cases, cluster=address, output=output, progress=sample)
+        wall = time.perf_counter() - began
+        size = os.path.getsize(output) / MIB
+    first = next(s for s in samples if s[0] > 0)  # after the first chunks: imports done
+    last_sample = samples[-1]
+    peak = [max(s[k] for s in samples) for k in (1, 2)]
+    row_bytes = sum(
+        sys.getsizeof(row) + sum(sys.getsizeof(v) for v in row.values()) for row in result.rows
+    )
+    print(f"part 3: {len(result)} runs x 1 s on a scheduler and 2 workers (own processes) in "
+          f"{wall:.0f} s ({len(result) / wall:.0f} runs/s), {size:.1f} MiB of Parquet")  # fmt: skip
+    print(f"  scheduler RSS: {first[1]:.0f} MiB after {first[0]:.0f} cases -> {last_sample[1]:.0f}"
+          f" MiB at the end (peak {peak[0]:.0f})")  # fmt: skip
+    print(f"  client RSS:    {first[2]:.0f} MiB after {first[0]:.0f} cases -> {last_sample[2]:.0f}"
+          f" MiB at the end (peak {peak[1]:.0f}); the table it returns holds "
+          f"{row_bytes / MIB:.0f} MiB of rows")  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer and shorter runs")
+    parser.add_argument("--parts", default="123", help="which parts to run (default 123)")
+    args = parser.parse_args()
+    import distributed
+
+    duration = 3.0 if args.quick else 10.0
+    cases = sweep.expand_grid(
+        MAP_GRID, base=VehicleParams.plain_servo(), duration=duration, ramp=min(4.0, duration / 2)
+    )
+    if args.quick:
+        cases = cases[::5]
+    if set("12") & set(args.parts):
+        began = time.perf_counter()
+        with (
+            distributed.LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                silence_logs=logging.ERROR,
+            ) as cluster,
+            distributed.Client(cluster) as client,
+        ):  # fmt: skip
+            print(f"LocalCluster of 2 x 1 thread started in {time.perf_counter() - began:.1f} s, "
+                  f"{os.cpu_count()} CPUs")  # fmt: skip
+            if "1" in args.parts:
+                part1(client, cases)
+            if "2" in args.parts:
+                sizes = (2, 8, 32, 128) if args.quick else (4, 8, 16, 32, 64, 128)
+                part2(client, cases[:: max(1, len(cases) // 256)][:256], sizes)
+    if "3" in args.parts:
+        part3(2_000 if args.quick else 20_000)
+
+
+if __name__ == "__main__":
+    main()
