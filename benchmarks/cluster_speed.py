@@ -10,12 +10,14 @@ process, interleaved, best of 2: the local batch on 2 threads (``run_sweep(nthre
 default chunk size). The cluster is started before the clock starts (its start-up is printed
 apart). Target: the cluster >= 0.85 of the local throughput.
 Part 2 times a 256-run slice of the map on that cluster at several chunk sizes: runs per second,
-and the cost per chunk that the smallest chunks reveal.
+and the cost per chunk that the smallest chunks reveal; then each worker's resident memory, now
+and at its peak.
 Part 3 runs 20,000 short runs (1 s simulated each: 20,000 runs of 10 s would take ~7 min on 2
 cores) on a scheduler and 2 workers started as their own processes (``dask scheduler``, ``dask
 worker``, reached at their tcp:// address as on a real cluster), written to a Parquet file chunk
 by chunk, and samples the scheduler's and this client's resident memory (MiB) every 2 s. The
-returned table (20,000 rows) is held by the client; its own size is printed beside.
+rows are not held by the client while it runs (they are in the file); the table it returns is
+read back at the end, and its size printed after.
 """
 
 from __future__ import annotations
@@ -48,6 +50,12 @@ def _rss() -> float:
     import psutil
 
     return psutil.Process().memory_info().rss / MIB
+
+
+def _peak_rss() -> float:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
 
 
 def _timed(cases, **options) -> float:
@@ -86,6 +94,11 @@ def part2(client, cases, sizes) -> None:
         print(f"  cost per chunk (chunk {small} vs {best}): {1000 * extra:.0f} ms")
     print(f"  best: chunk {best} ({rates[best]:.1f} runs/s); default {CLUSTER_CHUNK}: "
           f"{rates.get(CLUSTER_CHUNK, float('nan')):.1f} runs/s")  # fmt: skip
+    rss = sorted(client.run(_rss).values())
+    peak = sorted(client.run(_peak_rss).values())
+    print(f"  worker RSS after these chunks (up to {max(sizes)} runs of "
+          f"{cases[0].duration:g} s each): {', '.join(f'{m:.0f}' for m in rss)} MiB; "
+          f"peak {', '.join(f'{m:.0f}' for m in peak)} MiB")  # fmt: skip
 
 
 @contextlib.contextmanager
@@ -135,7 +148,7 @@ def part3(count: int) -> None:
         distributed.Client(address) as client,
     ):
         client.wait_for_workers(2, timeout=60)
-        samples: list[tuple[float, float, float]] = []  # (cases done, scheduler, client) MiB
+        samples: list[tuple[float, float, float]] = []  # (steps done, scheduler, client) MiB
         last = [0.0]
 
         def sample(done: float, total: int) -> None:
@@ -149,19 +162,20 @@ def part3(count: int) -> None:
         result = sweep.run_sweep(cases, cluster=address, output=output, progress=sample)
         wall = time.perf_counter() - began
         size = os.path.getsize(output) / MIB
-    first = next(s for s in samples if s[0] > 0)  # after the first chunks: imports done
-    last_sample = samples[-1]
+    total = samples[-1][0]
+    marks = [next(s for s in samples if s[0] >= share * total) for share in (0.1, 0.5, 1.0)]
     peak = [max(s[k] for s in samples) for k in (1, 2)]
     row_bytes = sum(
         sys.getsizeof(row) + sum(sys.getsizeof(v) for v in row.values()) for row in result.rows
     )
     print(f"part 3: {len(result)} runs x 1 s on a scheduler and 2 workers (own processes) in "
           f"{wall:.0f} s ({len(result) / wall:.0f} runs/s), {size:.1f} MiB of Parquet")  # fmt: skip
-    print(f"  scheduler RSS: {first[1]:.0f} MiB after {first[0]:.0f} cases -> {last_sample[1]:.0f}"
-          f" MiB at the end (peak {peak[0]:.0f})")  # fmt: skip
-    print(f"  client RSS:    {first[2]:.0f} MiB after {first[0]:.0f} cases -> {last_sample[2]:.0f}"
-          f" MiB at the end (peak {peak[1]:.0f}); the table it returns holds "
-          f"{row_bytes / MIB:.0f} MiB of rows")  # fmt: skip
+    for k, name in ((1, "scheduler"), (2, "client")):
+        values = " -> ".join(f"{m[k]:.0f}" for m in marks)
+        print(f"  {name + ' RSS:':<15}{values} MiB at 10%, 50%, 100% of the runs "
+              f"(peak {peak[k - 1]:.0f})")  # fmt: skip
+    print(f"  after it, the table it returns (read back from the Parquet file): "
+          f"{_rss():.0f} MiB client RSS, {row_bytes / MIB:.0f} MiB of rows")  # fmt: skip
 
 
 def main() -> None:

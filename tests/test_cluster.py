@@ -247,3 +247,14 @@ def test_cli_bad_cluster_options_exit_2_with_one_line(argv, message, capsys, mon
     assert cli.main(["sweep", "--grid", "v_left=1", "--duration", "0.4", "--quiet", *argv]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_cli_failed_chunks_exit_1_with_one_line(monkeypatch, capsys):
+    def run_sweep(cases, **options):
+        table = sweep.SweepResult(("a",), ())
+        raise sweep.SweepFailed("1 chunk(s) failed and were not retried: ...", table, [])
+
+    monkeypatch.setattr(sweep, "run_sweep", run_sweep)
+    assert cli.main(["sweep", "--grid", "v_left=1", "--duration", "0.4", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert err == "twowheel-mj sweep: error: 1 chunk(s) failed and were not retried: ...\n"

@@ -348,8 +348,9 @@ def run_sweep(
       resume: keep the rows already in ``output`` and run only the cases missing there.
 
     Returns:
-      The table, one row per case in grid order (a resumed sweep's earlier rows read back from
-      ``output``; ``skipped`` says how many).
+      The table, one row per case in grid order; with ``output``, read back from it when the
+      sweep ends (rows are not held in memory while it runs; numbers come back as floats),
+      ``skipped`` saying how many rows a resumed sweep found there.
 
     Raises:
       ValueError: a bad argument or case (before any run), or an output that cannot be written.
@@ -406,23 +407,20 @@ def run_sweep(
 
     def take(indices: Sequence[int], chunk_rows: Sequence[dict[str, Any] | None]) -> None:
         finished = [(i, row) for i, row in zip(indices, chunk_rows, strict=True) if row]
-        if store is not None:  # first: the table holds what the output holds
+        if store is not None:  # rows live in the output, not here: memory stays flat
             store.write_chunk([row for _, row in finished])
-        for i, row in finished:
-            rows[i] = row
+        else:
+            for i, row in finished:
+                rows[i] = row
         done[0] += sum(steps[i] for i, _ in finished)
         if progress is not None:
             progress(done[0], total)
 
     def table() -> SweepResult:
-        if store is not None:
+        if store is not None:  # the table is what the output holds, read back
             store.finish(keys)
-            missing = [keys[i] for i, row in enumerate(rows) if row is None and keys[i] in stored]
-            if missing:
-                found = store.read_rows(missing)
-                for i, key in enumerate(keys):
-                    if rows[i] is None and key in found:
-                        rows[i] = found[key]
+            found = store.read_rows(keys)
+            rows[:] = [found.get(key) for key in keys]
         finished = tuple(row for row in rows if row is not None)
         return SweepResult(columns, finished, skipped=len(cases) - len(todo))
 

@@ -57,6 +57,14 @@ def csv_text(columns: Sequence[str], rows: Iterable[Mapping[str, Any]], *, heade
     return buffer.getvalue()
 
 
+def _number(cell: str) -> int | float:
+    """A number cell as written (`format_value`): an int's digits, or a float's repr."""
+    try:
+        return int(cell)
+    except ValueError:
+        return float(cell)
+
+
 def require_pyarrow():
     """``pyarrow`` and ``pyarrow.parquet``, or an ImportError that names the extra."""
     try:
@@ -185,7 +193,7 @@ class SweepStore:
             return
         for cells in self._read_cells(source):
             yield {
-                name: cell if name in self.text_columns else float(cell)
+                name: cell if name in self.text_columns else _number(cell)
                 for name, cell in zip(self.columns, cells, strict=True)
             }
 
