@@ -18,6 +18,8 @@ worker``, reached at their tcp:// address as on a real cluster), written to a Pa
 by chunk, and samples the scheduler's and this client's resident memory (MiB) every 2 s. The
 rows are not held by the client while it runs (they are in the file); the table it returns is
 read back at the end, and its size printed after.
+Part 4 sends 5 x 500 chunk-sized tasks (32 cases out, 32 rows back, no physics) through the same
+loop to such a scheduler and prints its memory after each 500: where it levels off.
 """
 
 from __future__ import annotations
@@ -178,10 +180,39 @@ def part3(count: int) -> None:
           f"{_rss():.0f} MiB client RSS, {row_bytes / MIB:.0f} MiB of rows")  # fmt: skip
 
 
+def _rows_like(cases: list[sweep.Case]) -> list[dict]:
+    """A chunk's worth of rows of the table's size, without running anything."""
+    row = dict.fromkeys(sweep.CASE_COLUMNS + sweep.slip.METRIC_COLUMNS + sweep.RUN_COLUMNS, 0.5)
+    return [dict(row, case_key=sweep.case_key(case)) for case in cases]
+
+
+def part4(rounds: int, chunks: int) -> None:
+    """The scheduler's memory over many chunk-sized tasks (cases out, rows back, no physics)."""
+    import distributed
+
+    from twowheel_mj.cluster import run_chunks
+
+    cases = sweep.expand_grid({"v_left": list(np.linspace(0, 1, CLUSTER_CHUNK)), "friction":
+                               [0.5]}, duration=1.0)  # fmt: skip
+    with (
+        tempfile.TemporaryDirectory() as name,
+        scheduler_and_workers(Path(name)) as address,
+        distributed.Client(address) as client,
+    ):
+        client.wait_for_workers(2, timeout=60)
+        marks = [client.run_on_scheduler(_rss)]
+        for _ in range(rounds):
+            run_chunks(client, _rows_like, [(cases,)] * chunks, on_result=lambda i, r: None,
+                       on_failure=print)  # fmt: skip
+            marks.append(client.run_on_scheduler(_rss))
+    print(f"part 4: scheduler RSS over {rounds} x {chunks} tasks of {CLUSTER_CHUNK} cases each "
+          f"(no physics): {' -> '.join(f'{m:.0f}' for m in marks)} MiB")  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer and shorter runs")
-    parser.add_argument("--parts", default="123", help="which parts to run (default 123)")
+    parser.add_argument("--parts", default="1234", help="which parts to run (default 1234)")
     args = parser.parse_args()
     import distributed
 
@@ -209,6 +240,8 @@ def main() -> None:
                 part2(client, cases[:: max(1, len(cases) // 256)][:256], sizes)
     if "3" in args.parts:
         part3(2_000 if args.quick else 20_000)
+    if "4" in args.parts:
+        part4(2 if args.quick else 5, 500)
 
 
 if __name__ == "__main__":

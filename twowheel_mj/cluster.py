@@ -22,6 +22,7 @@ import contextlib
 import logging
 import queue
 import re
+import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
@@ -30,12 +31,16 @@ __all__ = ["CLUSTER_CHUNK", "ChunkFailure", "connect", "parse_cluster", "require
            "run_chunks"]  # fmt: skip
 
 CLUSTER_CHUNK = 32
-"""Cases per chunk on a cluster. The per-chunk cost (a task, its cases pickled there, its rows
-back, its vehicles compiled) was measured at about 0.1 s, under 5% of a 32-run chunk of 10 s
-runs (~2.5 s on one core), and the last chunks' tail stays short (benchmarks/cluster_speed.py)."""
+"""Cases per chunk on a cluster. On 2 single-threaded workers, 256 runs of 10 s ran equally fast
+(27-28.5 runs/s) in chunks of 8 to 128 and at 21 runs/s in chunks of 4: each chunk pays a task,
+its cases sent, its rows back, its models compiled and its batch settled (~0.1 s measured). 32
+keeps that cost small, a chunk's work at seconds (32 runs of 10 s: 1.5-3.5 s of one core) and
+its recordings at ~6 MB, and leaves several chunks per worker for the tail
+(docs/cluster.md, benchmarks/cluster_speed.py)."""
 
 _ADDRESS = re.compile(r"^(tcp|tls)://[^\s/:]+:\d{1,5}$")
 _LOCAL = re.compile(r"^local:(\d+)$")
+
 CONNECT_TIMEOUT = 30.0
 """Seconds to wait for a scheduler address to answer (s)."""
 
@@ -148,9 +153,13 @@ def run_chunks(
     token = uuid.uuid4().hex[:8]
     waiting = list(range(len(chunks)))[::-1]  # popped from the end: chunk 0 first
     in_flight: dict[Any, int] = {}
+    asked = [-poll, 0]  # when the scheduler was last asked for the thread count, and its answer
 
     def top_up() -> None:
-        window = max(2 * _threads(client), 2)
+        now = time.monotonic()
+        if now - asked[0] >= poll:  # at most every poll s: each ask is a trip to the scheduler
+            asked[:] = [now, _threads(client)]
+        window = max(2 * asked[1], 2)
         while waiting and len(in_flight) < window:
             index = waiting.pop()
             future = client.submit(
