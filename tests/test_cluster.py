@@ -10,6 +10,7 @@ import csv
 import os
 import signal
 import sys
+import time
 
 import pytest
 
@@ -148,6 +149,28 @@ def _interrupt_after(rows: int):
             raise KeyboardInterrupt
 
     return progress
+
+
+def test_ctrl_c_on_a_cluster_keeps_the_finished_chunks_and_cancels_the_rest(
+    client, cases, local, tmp_path
+):
+    out = tmp_path / "map.csv"
+    with pytest.raises(sweep.SweepInterrupted) as stop:
+        sweep.run_sweep(cases, cluster=client, chunk_size=4, output=out,
+                        progress=_interrupt_after(4))  # fmt: skip
+    kept = _cells(out)[1:]
+    assert 4 <= len(kept) == len(stop.value.table) < len(cases)
+    expected = {row["case_key"]: row for row in local.rows}
+    table = sweep.SweepResult(local.columns, tuple(expected[c[-1]] for c in kept))
+    assert out.read_text() == table.to_csv()  # each kept row is the local run's, whole
+    # the chunks in flight were cancelled: a running one ends (a thread cannot be stopped),
+    # none starts; the wait is bounded, not timed
+    deadline = time.monotonic() + 30
+    while any(client.processing().values()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(client.processing().values())
+    resumed = sweep.run_sweep(cases, cluster=client, chunk_size=4, output=out, resume=True)
+    assert resumed.skipped == len(kept) and out.read_text() == local.to_csv()
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])
