@@ -1099,7 +1099,7 @@ def test_sweep_interrupt_message_starts_its_own_line(monkeypatch, workdir, capfd
 
 
 def test_sigint_during_a_real_sweep_exits_130_and_keeps_only_complete_rows(tmp_path):
-    """A real Ctrl-C (SIGINT) to ``python -m twowheel_mj sweep`` once its bar is drawing."""
+    """A real Ctrl-C (SIGINT) to ``python -m twowheel_mj sweep`` once a chunk is written."""
     out = tmp_path / "out.csv"
     command = [
         sys.executable,
@@ -1112,29 +1112,29 @@ def test_sigint_during_a_real_sweep_exits_130_and_keeps_only_complete_rows(tmp_p
         "v_right=1",
         "--duration",
         "10",
+        "--chunk-size",
+        "4",
         "-o",
         str(out),
     ]
     process = subprocess.Popen(command, stderr=subprocess.PIPE, cwd=tmp_path)
-    assert process.stderr is not None
-    seen = b""
-    while b"sweep [" not in seen:  # the bar's first draw: the runs have started
-        chunk = process.stderr.read(1)
-        if not chunk:
+    parts = tmp_path / "out.csv.parts"
+    deadline = time.monotonic() + 120  # a bound on the wait, not a timed assertion
+    while process.poll() is None and time.monotonic() < deadline:
+        if parts.is_dir() and any(parts.glob("part-*.csv")):  # the first chunk is written
             break
-        seen += chunk
+        time.sleep(0.05)
     process.send_signal(signal.SIGINT)
-    rest = process.stderr.read()
+    err = process.stderr.read().decode()
     status = process.wait()
-    err = (seen + rest).decode()
     assert status == 130, err
-    # the bar's line, ended, then exactly one line for the interrupt
-    assert "Traceback" not in err and err.endswith("\n") and err.count("\n") == 2, err
-    assert err.splitlines()[-1].startswith("twowheel-mj: interrupted"), err
+    # stderr is a pipe, not a terminal: no progress line, exactly one line for the interrupt
+    assert "Traceback" not in err and err.count("\n") == 1, err
+    assert err.startswith("twowheel-mj: interrupted") and "--resume finishes it" in err, err
     assert not [p for p in tmp_path.iterdir() if outputs.is_temporary(p)]
-    if out.exists():  # rows that finished before the signal, each complete
-        rows = _csv_rows(out)
-        assert len(rows) >= 2 and all(len(row) == len(rows[0]) for row in rows)
+    assert not parts.exists()  # the finished chunks assembled into out.csv
+    rows = _csv_rows(out)
+    assert len(rows) >= 5 and all(len(row) == len(rows[0]) for row in rows)
 
 
 def test_render_interrupted_leaves_no_file(ctx, tmp_path):

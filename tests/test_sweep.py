@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import csv
+import io
+import sys
 
 import numpy as np
 import pytest
 
 from twowheel_mj import cli, slip, sweep
+from twowheel_mj.progress import SweepProgress
 from twowheel_mj.sim import SimulationError, simulate
 from twowheel_mj.vehicle import Vehicle, VehicleParams
 
@@ -147,14 +150,31 @@ def test_speed_beyond_the_servo_names_the_case():
         sweep.run_cases(cases)
 
 
-def test_cli_writes_csv_with_progress(tmp_path, capsys):
+@pytest.mark.parametrize("terminal", [True, False])
+def test_cli_writes_csv_with_progress_on_a_terminal_only(tmp_path, capsys, monkeypatch, terminal):
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: terminal, raising=False)
     out = tmp_path / "out.csv"
     status = cli.main(["sweep", "--grid", "v_left=1", "--grid", "v_right=2:3:2", "--duration",
                        "1", "-o", str(out)])  # fmt: skip
     captured = capsys.readouterr()
     assert status == 0, captured.err
-    assert "sweep [" in captured.err and "100.0%" in captured.err
+    drawn = "sweep [" in captured.err and "100.0%  2/2 cases" in captured.err
+    assert drawn == terminal, captured.err
     assert len(out.read_text().splitlines()) == 3
+    assert not (tmp_path / "out.csv.parts").exists()  # assembled, the chunks' folder gone
+
+
+def test_progress_counts_cases_with_rate_and_eta():
+    stream = io.StringIO()
+    bar = SweepProgress(100, stream=stream, enabled=True)
+    bar.start -= 10.0  # 10 s ago: a quarter of the steps is 25 cases, 2.5 cases/s, 30 s left
+    bar(2500, 10_000)
+    line = stream.getvalue()
+    assert " 25.0%   25/100 cases     2.5 cases/s  ETA 30 s" in line, line
+    bar.start_run(50, 50)  # resumed: this run makes 50 cases
+    bar(10_000, 10_000)
+    assert stream.getvalue().endswith("\n") and "50/50 cases" in stream.getvalue()
+    assert not SweepProgress(1, stream=io.StringIO()).enabled  # not a terminal: nothing drawn
 
 
 def test_cli_reads_a_json_grid(tmp_path, capsys):
