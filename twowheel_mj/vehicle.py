@@ -495,7 +495,9 @@ class VehicleParams:
         both wheels with the mean ``wheel_radius``, where ROS divides each wheel's command by
         its own corrected radius: a twist that a calibrated ROS robot drives straight curves
         here (0.98 / 1.02 on the TurtleBot3's wheels: 0.025 rad/s at 0.1 m/s), the drift of an
-        uncalibrated robot that docs/odometry_calibration.md measures and corrects.
+        uncalibrated robot that docs/odometry_calibration.md measures and corrects. The odometry
+        that knows them, as ROS's does, is `twowheel_mj.odometry.OdometryParams.from_ros` of the
+        same parameters.
 
         ROS describes only the wheels; the body (masses, centre of mass, caster, servo) is
         ``base``'s, by default the preset of the nearest size: `indoor` (a TurtleBot3) for a
