@@ -69,8 +69,9 @@ def test_a_thousand_random_steps_without_a_warning(env):
 def test_feedforward_follows_the_reference():
     """Sending the reference's own twist (observation entries 5 and 6), the vehicle follows the
     program within centimetres: the reference is the ramped profile's no-slip kinematics, so
-    what is left is the one-period hold of a ramping command and the servo's lag (measured 2.6 cm
-    at worst over the first 20 s of the stadium and over all of it; bound 5 cm)."""
+    what is left is holding a ramping command for a period and the servo's lag (measured 7.2 mm
+    at worst over the first 20 s of the stadium and over all of it; 2.6 cm when the feed-forward
+    was the reference's value at the period's start instead of its middle; bound 1.5 cm)."""
     environment = track.TrackEnv(action="twist")
     observation, _ = environment.reset()
     worst = 0.0
@@ -78,7 +79,7 @@ def test_feedforward_follows_the_reference():
         observation, _, terminated, truncated, info = environment.step(observation[5:7].copy())
         worst = max(worst, info["position_error"])
         assert not terminated
-    assert worst < 0.05
+    assert worst < 0.015
     assert 0 < worst  # the physics is not the reference: a zero would mean we compared it to itself
 
 

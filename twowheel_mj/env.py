@@ -34,8 +34,9 @@ Spaces (SI units; ``V_max`` is the servo range in m/s, ``L`` the half track widt
   2     e_theta      rad   reference heading minus P's, wrapped to (-pi, pi]
   3     v            m/s   P's measured speed along its heading
   4     omega        rad/s measured yaw rate (CCW > 0)
-  5     v_ref        m/s   the reference's speed now (feed-forward)
-  6     omega_ref    rad/s the reference's yaw rate now
+  5     v_ref        m/s   the reference's speed over the period ahead (feed-forward: its
+                           value at the period's middle)
+  6     omega_ref    rad/s the same for the reference's yaw rate
   7     V_L          m/s   left wheel contact speed (spin rate times radius)
   8     V_R          m/s   right wheel contact speed
   9     time_left    s     until the program's end
@@ -254,7 +255,9 @@ class TrackEnv(gymnasium.Env):
         times = np.maximum(k * steps - 1, 0) * dt  # the state an observation holds
         self._ref_times = times
         self._ref_pose = profile.pose(times)
-        speeds = profile.speeds_at(times)
+        # The feed-forward for the period ahead: the reference's speeds at its middle, the
+        # single command that best holds a ramping reference over the period.
+        speeds = profile.speeds_at((k + 0.5) * self.control_period)
         half_width = self._params.half_width
         self._ref_twist = np.column_stack(
             [0.5 * (speeds[:, 0] + speeds[:, 1]), (speeds[:, 1] - speeds[:, 0]) / (2 * half_width)]
