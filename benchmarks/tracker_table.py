@@ -56,10 +56,11 @@ SEGMENT_ENDS = (  # (row, profile, stop lead s, heading gain 1/s), as closed_loo
     ("step + lead/hold", "step", LEAD, GAIN),
 )
 
-TRACKER_RUNS = (  # (control period s, pose sources)
-    (0.01, ("truth", "odometry")),  # the default
-    (0.02, ("truth", "odometry")),  # the step API's default: ramps slip at mu = 0.3
-    (0.004, ("truth",)),  # finer command steps: less slip where the ramps exceed the floor's
+TRACKER_RUNS = (  # (control period s, pose sources, how each command is held)
+    (0.01, ("truth", "odometry"), "step"),  # the default
+    (0.02, ("truth", "odometry"), "step"),  # the step API's default: ramps slip at mu = 0.3
+    (0.004, ("truth",), "step"),  # finer command steps: less slip where the ramps exceed
+    (0.02, ("truth", "odometry"), "ramp"),  # each command ramped over its period: no jumps
 )
 
 
@@ -74,9 +75,12 @@ def variants():
             rows.append(
                 (f"segment ends, {judge}, {name}", _segment_ends(judge, profile, lead, gain))
             )
-    for period, sources in TRACKER_RUNS:
+    for period, sources, hold in TRACKER_RUNS:
         for source in sources:
-            rows.append((f"tracker, {source}, {period * 1e3:g} ms", _tracker(source, period)))
+            held = "" if hold == "step" else f", {hold} hold"
+            rows.append(
+                (f"tracker, {source}, {period * 1e3:g} ms{held}", _tracker(source, period, hold))
+            )
     return rows
 
 
@@ -90,11 +94,12 @@ def _segment_ends(judge, profile, lead, gain):
     return run
 
 
-def _tracker(source, period):
+def _tracker(source, period, hold):
     def run(program, vehicle, accel):
         result = track(
-            program, vehicle=vehicle, pose_source=source, control_period=period, max_accel=accel
-        )
+            program, vehicle=vehicle, pose_source=source, control_period=period, max_accel=accel,
+            hold=hold,
+        )  # fmt: skip
         if result.fault:  # the tracker keeps what it ran; the table counts it as a fault
             last = result.trajectory
             raise SimulationError(result.fault, time=float(last.t[-1]), segment=-1)

@@ -10,9 +10,10 @@ import pytest
 
 from twowheel_mj import analysis
 from twowheel_mj.profiles import profile_program
-from twowheel_mj.programs import stadium
+from twowheel_mj.programs import bowtie, stadium
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import simulate
+from twowheel_mj.stepper import Stepper
 from twowheel_mj.tracker import (
     Gains,
     body_error,
@@ -169,6 +170,31 @@ def test_tracker_beats_open_loop_under_slip(slippery) -> None:
     assert run.closure_error == pytest.approx(analysis.closure_error(run.trajectory, SHORT))
     assert run.trajectory.odometry is not None
     assert len(run.trajectory.odometry) == len(run.trajectory)
+
+
+def test_a_ramped_hold_keeps_the_bowtie_corners_under_slip(slippery) -> None:
+    """At a 20 ms period, holding each command as a jump slips the wheels on mu = 0.3 (ramps
+    planned for mu = 1) and overshoots the bow-tie's corners: measured 9.6 mm off the path.
+    Ramping each command over its period measured 1.79 mm, inside the 3.43 mm of the best
+    segment-end variant (README table); bounds 2.5 mm and 5 mm."""
+    accel = VehicleParams.paper().accel_limit
+    runs = {
+        hold: track(bowtie(), vehicle=slippery, control_period=0.02, max_accel=accel, hold=hold)
+        for hold in ("step", "ramp")
+    }
+    assert runs["ramp"].path_deviation < 2.5e-3 < 5e-3 < runs["step"].path_deviation
+    assert runs["ramp"].closure_error < 1e-4  # measured 0.03 mm
+
+
+def test_a_ramped_hold_ends_each_period_on_its_command() -> None:
+    stepper = Stepper(VehicleParams.paper(), hold="ramp")
+    stepper.reset()
+    obs = stepper.step(1.0, 1.2)
+    assert np.array_equal(obs.command, [1.0, 1.2])
+    sent = np.array(stepper._loop.change_ctrl) * stepper.wheel_radius  # one per physics step
+    np.testing.assert_allclose(sent, np.outer(np.arange(1, 11) / 10, [1.0, 1.2]), rtol=1e-12)
+    with pytest.raises(ValueError, match="hold must be one of"):
+        Stepper(VehicleParams.paper(), hold="cubic")
 
 
 def test_tracker_converges_reversing_from_an_offset_start() -> None:

@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from twowheel_mj import kinematics
-from twowheel_mj.inputs import finite_number, integer
+from twowheel_mj.inputs import choice, finite_number, integer
 from twowheel_mj.stepping import (
     MAX_WHEEL_LIFT,
     Loop,
@@ -80,6 +80,10 @@ class Stepper:
         records lift without faulting.
       record: False keeps only the latest sample (a long ``cmd_vel`` loop: memory stays flat);
         `trajectory` is then unavailable.
+      hold: ``"step"`` (default): each command from the period's first physics step, as a
+        setpoint jumps; ``"ramp"``: the command moves linearly from the last one to the new
+        one over the period (a step at a time, with its rate in the servo's feedforward), so
+        the wheels never see a jump: a period's lag for no slip from the jumps.
 
     Raises:
       ValueError: a control period that is not a positive whole number of timesteps, or (as
@@ -95,6 +99,7 @@ class Stepper:
         record_every: int | None = None,
         max_wheel_lift: float | None = MAX_WHEEL_LIFT,
         record: bool = True,
+        hold: str = "step",
     ):
         if vehicle is None:
             vehicle = Vehicle.build(params)
@@ -130,6 +135,7 @@ class Stepper:
                     f"and the heading could not be followed; use less than {longest:.3g} s"
                 )
         self.record = record
+        self.hold = choice("hold", hold, ("step", "ramp"))
         s = vehicle.sensor_slices()
         # One gather per observation (sensordata indices): x y, quaternion w x y z, linear
         # velocity x y, yaw rate, wheel angles, wheel speeds, normal forces L R caster, wheel
@@ -205,10 +211,19 @@ class Stepper:
         command = self._checked_speeds(v_left, v_right, "wheel speed command")
         if segment is not None:
             self._segment = integer("segment", segment, minimum=0)
-        self._command = command
-        loop.send(np.array(command) / self.wheel_radius, None, self._segment)
+        previous, self._command = self._command, command
         try:
-            loop.advance(self.control_steps)
+            if self.hold == "step":
+                loop.send(np.array(command) / self.wheel_radius, None, self._segment)
+                loop.advance(self.control_steps)
+            else:  # a straight line from the last setpoint to this one over the period
+                start = np.array(previous) / self.wheel_radius
+                change = np.array(command) / self.wheel_radius - start
+                n = self.control_steps
+                accel = change / (n * loop.dt)  # rad/s^2, for the servo's feedforward
+                for i in range(1, n + 1):
+                    loop.send(start + change * (i / n), accel, self._segment)
+                    loop.advance(1)
             if loop.step % self.record_every:
                 loop.sample()  # a period end is always a sample
             loop.check()

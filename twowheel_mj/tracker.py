@@ -263,6 +263,7 @@ def track(
     seed: int | None = 0,
     profile: CommandProfile | None = None,
     start_pose: tuple[float, float, float] | None = None,
+    hold: str = "step",
 ) -> TrackingRun:
     """Drive ``program`` with the tracking law along its ramp profile (module docstring).
 
@@ -284,12 +285,14 @@ def track(
       start_pose: where P starts, at rest (x m, y m, theta rad); default the program's pose0.
         An offset start shows the law converging; the odometry starts there too (the robot
         knows where it was put).
+      hold: how each command is held over its period (`twowheel_mj.stepper.Stepper`):
+        ``"step"`` (default) or ``"ramp"`` (linear from the last command, no jumps).
 
     Raises:
       ValueError: a bad argument (named), a program the vehicle cannot drive.
     """
     choice("pose_source", pose_source, POSE_SOURCES)
-    stepper = Stepper(params, vehicle=vehicle, control_period=control_period)
+    stepper = Stepper(params, vehicle=vehicle, control_period=control_period, hold=hold)
     vehicle = stepper.vehicle
     check_program(program, vehicle)
     if gains is None:
