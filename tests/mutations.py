@@ -154,6 +154,13 @@ MUTATIONS = (
         "tests/test_stepper.py::test_a_fault_ends_the_episode",
     ),
     _one(
+        "stepper-ramp-hold-jumps", "twowheel_mj/stepper.py",
+        "loop.send(start + change * (i / n), accel, self._segment)",
+        "loop.send(start + change, accel, self._segment)",
+        "tests/test_tracker.py::test_a_ramped_hold_ends_each_period_on_its_command",
+        "tests/test_tracker.py::test_a_ramped_hold_keeps_the_bowtie_corners_under_slip",
+    ),
+    _one(
         "tracker-published-reverse-heading-gain", "twowheel_mj/tracker.py",
         "max(abs(v_ref) * gains.k_theta", "max(v_ref * gains.k_theta", "tests/test_tracker.py",
     ),
