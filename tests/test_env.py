@@ -96,6 +96,20 @@ def test_observation_errors_are_in_the_body_frame(pose, expected):
     np.testing.assert_allclose(observation[:3], expected, atol=1e-3)  # 1 mm: the settling sink
 
 
+def test_a_ramped_hold_env_follows_the_reference_too():
+    """As the feed-forward test, with each action ramped over its period: the ramp reaches the
+    action only at the period's end (measured 3.8 mm over the first 10 s, against 5.3 mm held as
+    jumps; bound 1.5 cm)."""
+    environment = track.TrackEnv(action="twist", hold="ramp")
+    observation, _ = environment.reset()
+    worst = 0.0
+    for _ in range(500):
+        observation, _, terminated, _, info = environment.step(observation[5:7].copy())
+        worst = max(worst, info["position_error"])
+        assert not terminated
+    assert 0 < worst < 0.015
+
+
 def test_rgb_array_has_the_configured_size():
     environment = gym.make(track.ENV_ID, render_mode="rgb_array", width=96, height=64)
     environment.reset(seed=0)
@@ -212,6 +226,7 @@ def test_rescaled_actions_at_the_edge_are_accepted():
         ({"height": 5000}, "height 5000 px exceeds"),
         ({"camera": "nope"}, "camera must be a camera of the scene"),
         ({"control_period": 0.6}, "control_period spans 0.6 s"),
+        ({"hold": "cubic"}, "hold must be one of"),
     ],
 )
 def test_bad_construction_is_named(kwargs, match):

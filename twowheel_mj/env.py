@@ -154,6 +154,9 @@ class TrackEnv(gymnasium.Env):
       render_mode: None or ``"rgb_array"``.
       width, height: rendered frame size (px).
       camera: a camera of the scene (``"track"`` follows the vehicle, ``"top"`` looks down).
+      hold: how each action is held over its period: ``"step"`` (a setpoint jump) or
+        ``"ramp"`` (linear from the last action; `twowheel_mj.stepper.Stepper`), which keeps
+        the wheels from slipping on a jump at 20 ms on a slippery floor.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
@@ -174,6 +177,7 @@ class TrackEnv(gymnasium.Env):
         width: int = 320,
         height: int = 240,
         camera: str = "track",
+        hold: str = "step",
     ):
         self._params = _params(vehicle)
         self.program = _program(program, self._params.half_width)
@@ -212,7 +216,7 @@ class TrackEnv(gymnasium.Env):
         self.width, self.height, self.camera, self._camera_id = width, height, camera, camera_id
         wheels = vehicle_model.index
         self._wheel_geoms = [wheels.left_wheel_geom, wheels.right_wheel_geom]
-        self._stepper = Stepper(vehicle=vehicle_model, control_period=control_period)
+        self._stepper = Stepper(vehicle=vehicle_model, control_period=control_period, hold=hold)
         self.control_period = self._stepper.control_period
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.control_period}
         self._reference(vehicle_model)
