@@ -535,8 +535,8 @@ CLI_CASES = [
     _cli("actuator", r"v_left = 20 m/s.*\(note: hw1_fast.json is planned for L = 1 m; its "
          "segments were re-planned", "path", "hw1_fast.json"),
     # drive as a twist, and view
-    _cli("nan", "omega must be a finite", "drive", "--v", "1", "--omega", "nan", "--duration", "1"),
-    _cli("inf", r"\bv must be a finite", "drive", "--v", "inf", "--omega", "0", "--duration", "1"),
+    _cli("nan", "omega must be finite", "drive", "--v", "1", "--omega", "nan", "--duration", "1"),
+    _cli("inf", r"\bv must be finite", "drive", "--v", "inf", "--omega", "0", "--duration", "1"),
     _cli("actuator", "beyond the wheel servo range", "drive", "--v", "10", "--omega", "1",
          "--duration", "1"),
     _cli("missing", "--v and --omega", "drive", "--v", "1", "--duration", "1"),
@@ -927,7 +927,7 @@ API_CASES = [
         t / "nowhere.csv")),
     # the step API, twists, ROS parameters, the planner
     _api("nan", "Stepper.step", "V_L", lambda c, t: _stepper(c).step(NAN, 0.0)),
-    _api("inf", "Stepper.step_twist", "omega must be a finite", lambda c, t: _stepper(
+    _api("inf", "Stepper.step_twist", "omega must be finite", lambda c, t: _stepper(
         c).step_twist(0.0, INF)),
     _api("actuator", "Stepper.step servo range", "beyond the wheel servo range",
          lambda c, t: _stepper(c).step(0.0, 20.0)),

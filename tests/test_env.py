@@ -150,7 +150,7 @@ def test_seeded_randomisation():
 def test_bad_options_name_themselves():
     with pytest.raises(ValueError, match="action must be one of"):
         track.TrackEnv(action="torque")
-    with pytest.raises(ValueError, match="vehicle must be a preset"):
+    with pytest.raises(ValueError, match="vehicle must be one of paper, indoor"):
         track.TrackEnv(vehicle="tank")
     with pytest.raises(ValueError, match=r"start_noise\[0\]"):
         track.TrackEnv(start_noise=(-1.0, 0.0))

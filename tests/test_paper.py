@@ -327,4 +327,6 @@ def test_report_sets_every_figure_beside_the_papers_description(paper):
     for path in paper["paths"]:
         line = next(v for k, v in lines.items() if path.program.name in k)
         assert f"P ends {1000 * path.closure:.2g} mm from the planned end" in line
-    assert "/work" not in text and "../shared" not in text
+    # The report stands alone: it links its own figures only, no path up or absolute path.
+    outside = re.findall(r"\.\./|(?:^|[\s(`'\"])/[A-Za-z]", text, flags=re.M)
+    assert not outside, outside

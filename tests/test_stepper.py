@@ -62,9 +62,11 @@ def test_observation_is_the_recorded_state(vehicle):
     assert np.array_equal(obs.command, [1.0, 1.5])
     assert obs.twist[0] == pytest.approx(trajectory.v_forward[-1])
     # The wheels carry the weight the caster does not: all three forces positive, summing to mg.
-    weight = vehicle.geometry.total_mass * 9.81
+    weight = vehicle.geometry.total_mass * vehicle.geometry.gravity
     assert np.all(obs.normal_force > 0)
-    assert obs.normal_force.sum() == pytest.approx(weight, rel=0.02)  # 2%: the turn's dynamics
+    # No vertical acceleration in a steady turn: the three contacts carry exactly the weight
+    # (measured to 4e-14 relative); 1e-6 leaves room for the soft contacts' settling.
+    assert obs.normal_force.sum() == pytest.approx(weight, rel=1e-6)
 
 
 def test_every_period_end_is_a_sample(vehicle):
@@ -80,22 +82,23 @@ def test_every_period_end_is_a_sample(vehicle):
 
 
 def test_twist_steps_equal_their_wheel_speed_twins(vehicle):
-    v, omega = 1.0, 0.5
-    v_left, v_right = kinematics.from_twist(v, omega, L)
+    """(1 m/s, 0.5 rad/s) on L = 1.8 m against its twin written by hand, (0.1, 1.9) m/s: equal
+    to the physics' sensitivity to the last bit of v - omega L (measured 1.4e-16 m; bound 1e-9
+    m, as below)."""
     a = Stepper(vehicle=vehicle)
     b = Stepper(vehicle=vehicle)
     a.reset()
     b.reset()
     for _ in range(50):
-        a.step_twist(v, omega)
-        b.step(float(v_left), float(v_right))
-    assert np.array_equal(a.trajectory().pose, b.trajectory().pose)
+        a.step_twist(1.0, 0.5)
+        b.step(0.1, 1.9)
+    np.testing.assert_allclose(a.trajectory().pose, b.trajectory().pose, rtol=0, atol=1e-9)
 
 
 def test_twist_segment_equals_its_wheel_speed_twin(vehicle):
     """The twin is written by hand, (0.1, 1.9) m/s, not by the same formula: v - omega L
     rounds to 0.09999999999999998, so the runs agree to the physics' sensitivity to the last
-    bit (measured 1e-15 m), bound 1e-9 m."""
+    bit (measured 2.2e-15 m), bound 1e-9 m."""
     twist = Segment.twist(1.0, 0.5, 3.0, half_width=L)
     twin = Segment(0.1, 1.9, 3.0)
     runs = [simulate(Program((s,), half_width=L), vehicle=vehicle) for s in (twist, twin)]
@@ -232,7 +235,7 @@ def test_a_fault_ends_the_episode():
     [
         (lambda s: s.step(math.nan, 0.0), "V_L"),
         (lambda s: s.step(0.0, 11.0), r"V_R = 11 m/s is beyond the wheel servo range"),
-        (lambda s: s.step_twist(math.inf, 0.0), "v must be a finite"),
+        (lambda s: s.step_twist(math.inf, 0.0), r"\bv must be finite"),
         (lambda s: s.step("1", 0.0), "V_L"),
         (lambda s: s.reset((0.0, 0.0)), "pose must be 3 numbers"),
         (lambda s: s.reset(speeds=(0.0, math.nan)), r"speeds\[1\]"),

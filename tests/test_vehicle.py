@@ -239,3 +239,13 @@ def test_default_wheel_scales_change_nothing() -> None:
     for field in ("body_pos", "body_inertia", "geom_size"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
     assert read_geometry(a).left_wheel_radius == read_geometry(a).wheel_radius
+
+
+def test_the_clis_preset_names_are_the_vehicles():
+    """The CLI keeps its own copy (its start must not import mujoco): the two agree."""
+    from twowheel_mj import vehicle
+    from twowheel_mj.commands import _common
+
+    assert _common.PRESETS == vehicle.PRESETS
+    for name in vehicle.PRESETS:
+        assert vehicle.VehicleParams.resolve(name) == getattr(vehicle.VehicleParams, name)()

@@ -93,41 +93,11 @@ ROUNDING = 1 + 1e-9
 """An action this close outside the box (relative) is its edge: ``RescaleAction`` maps 1.0 to
 ``high * (1 + ulp)``, and a float32 policy output rounds too. Anything further is refused."""
 
-VEHICLE_PRESETS = {
-    "paper": VehicleParams.paper,
-    "indoor": VehicleParams.indoor,
-    "plain_servo": VehicleParams.plain_servo,
-}
-
 
 def register() -> None:
     """Register `ENV_ID` with gymnasium (once)."""
     if ENV_ID not in gymnasium.registry:
         gymnasium.register(id=ENV_ID, entry_point="twowheel_mj.env:TrackEnv")
-
-
-def _params(vehicle: str | VehicleParams) -> VehicleParams:
-    if isinstance(vehicle, VehicleParams):
-        return vehicle
-    if isinstance(vehicle, str) and vehicle in VEHICLE_PRESETS:
-        return VEHICLE_PRESETS[vehicle]()
-    if isinstance(vehicle, str) and vehicle.endswith(".json"):
-        return VehicleParams.from_json(vehicle)
-    raise ValueError(
-        f"vehicle must be a preset ({', '.join(VEHICLE_PRESETS)}), a .json file or a "
-        f"VehicleParams, got {vehicle!r}"
-    )
-
-
-def _program(program: str | Program, half_width: float) -> Program:
-    if isinstance(program, Program):
-        if not math.isclose(program.half_width, half_width, rel_tol=1e-9):
-            raise ValueError(
-                f"program is planned for half_width {program.half_width:g} m but the vehicle has "
-                f"L = {half_width:g} m; plan it for this vehicle"
-            )
-        return program
-    return plan_for(program, half_width=half_width)[0]
 
 
 def _wrap(angle: float) -> float:
@@ -179,8 +149,12 @@ class TrackEnv(gymnasium.Env):
         camera: str = "track",
         hold: str = "step",
     ):
-        self._params = _params(vehicle)
-        self.program = _program(program, self._params.half_width)
+        self._params = (
+            vehicle if isinstance(vehicle, VehicleParams) else VehicleParams.resolve(vehicle)
+        )
+        if not isinstance(program, Program):  # a Program planned for another L: check_program
+            program = plan_for(program, half_width=self._params.half_width)[0]
+        self.program = program
         self.action_kind = choice("action", action, ("wheels", "twist"))
         self.heading_weight = finite_number("heading_weight", heading_weight, "m/rad", minimum=0)
         self.effort_weight = finite_number("effort_weight", effort_weight, "m", minimum=0)
@@ -245,7 +219,6 @@ class TrackEnv(gymnasium.Env):
         self.observation_space = spaces.Box(low, high, dtype=np.float64)
         self._renderer = None
         self._period = 0
-        self._obs = None
 
     # The reference ------------------------------------------------------------------------
 
@@ -257,7 +230,6 @@ class TrackEnv(gymnasium.Env):
         self.n_periods = max(1, math.ceil(profile.duration / self.control_period - 1e-9))
         k = np.arange(self.n_periods + 1)
         times = np.maximum(k * steps - 1, 0) * dt  # the state an observation holds
-        self._ref_times = times
         self._ref_pose = profile.pose(times)
         # The feed-forward for the period ahead: the reference's speeds at its middle, the
         # single command that best holds a ramping reference over the period.
@@ -281,7 +253,7 @@ class TrackEnv(gymnasium.Env):
             friction = float(self.np_random.uniform(*self.friction_range))
         # The wheels' contacts take the wheel's friction (priority 1): one compiled model, its
         # friction written in place, as MuJoCo domain randomisation does (compiling per reset
-        # would cost ~10 ms and a model each). The reference stays planned for the nominal mu.
+        # would cost ~20 ms and a model each, measured). The reference stays planned for the nominal mu.
         self._stepper.vehicle.model.geom_friction[self._wheel_geoms, 0] = friction
         x0, y0, theta0 = self.program.pose0
         if "pose" in options:  # a chosen start, e.g. to test a recovery

@@ -198,10 +198,8 @@ class Segment:
         Eqs. (5)-(7) inverted: V_L = v - omega L, V_R = v + omega L, so the segment's radius is
         R = v / omega (eq. 15) and its type that of those wheel speeds (Table 1).
         """
-        v = finite_number("v", v, "m/s")
-        omega = finite_number("omega", omega, "rad/s")
         v_left, v_right = kinematics.from_twist(v, omega, _half_width(half_width))
-        return cls(float(v_left), float(v_right), duration, label)
+        return cls(v_left, v_right, duration, label)
 
 
 class Planner:

@@ -30,6 +30,7 @@ import numpy as np
 
 from twowheel_mj import kinematics
 from twowheel_mj.inputs import choice, finite_number, integer
+from twowheel_mj.sim import check_record_every
 from twowheel_mj.stepping import (
     MAX_WHEEL_LIFT,
     Loop,
@@ -116,9 +117,7 @@ class Stepper:
             )
         self.control_steps = steps
         self.control_period = steps * timestep
-        self.record_every = steps if record_every is None else record_every
-        if not isinstance(self.record_every, int) or self.record_every < 1:
-            raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
+        self.record_every = steps if record_every is None else check_record_every(record_every)
         self.max_wheel_lift = max_wheel_lift
         geometry = vehicle.geometry
         self.half_width = geometry.half_width
@@ -239,10 +238,8 @@ class Stepper:
         Raises:
           ValueError: as `step`, naming v or omega when not finite.
         """
-        v = finite_number("v", v, "m/s")
-        omega = finite_number("omega", omega, "rad/s")
-        v_left, v_right = kinematics.from_twist(v, omega, self.half_width)
-        return self.step(float(v_left), float(v_right), segment=segment)
+        v_left, v_right = kinematics.from_twist(v, omega, self.half_width)  # checks v, omega
+        return self.step(v_left, v_right, segment=segment)
 
     # Read ----------------------------------------------------------------------------------
 
@@ -265,7 +262,7 @@ class Stepper:
 
     def observation(self) -> Observation:
         """The state now (see `Observation`)."""
-        loop = self._require_reset()
+        self._require_reset()
         values = self._engine.sensordata[self._gather]
         x, y, w, qx, qy, qz, vx, vy, rate = values[:9].tolist()
         yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))  # `yaw_of`
@@ -275,7 +272,7 @@ class Stepper:
         self._heading = heading
         speed = vx * math.cos(heading) + vy * math.sin(heading)
         return Observation(
-            time=max(loop.step - 1, 0) * loop.dt,
+            time=self.time,
             pose=np.array([x, y, heading]),
             twist=np.array([speed, rate]),
             wheel_angle=values[9:11],

@@ -280,7 +280,7 @@ class _LiftCheck:
         # Static roll over the outer wheel: the inner wheel unloads at a = g (1 - f_c) L / h.
         self.tip_limit = g.gravity * (1.0 - g.caster_share) * g.half_width / g.com_height
 
-    def _fine(self, row: np.ndarray) -> bool:
+    def fine(self, row: np.ndarray) -> bool:
         """True when one sensordata row is upright with both wheels down (plain floats)."""
         q = self.quat.start
         if not 1.0 - 2.0 * (row[q + 1] ** 2 + row[q + 2] ** 2) >= MIN_UPRIGHT:
@@ -294,8 +294,6 @@ class _LiftCheck:
     def first_fault(self, rows: np.ndarray, ctrl: np.ndarray) -> tuple[int, str] | None:
         """(row index, message) of the first flipped or lifted row among ``rows`` (k, nsd),
         ``ctrl`` the wheel-speed commands in effect (k, 2) (rad/s)."""
-        if len(rows) == 1 and self._fine(rows[0]):  # a stepper checks every period: keep it cheap
-            return None
         flipped = upright_of(rows[:, self.quat]) < MIN_UPRIGHT
         lifted = np.zeros(len(rows), dtype=bool)
         if self.max_wheel_lift is not None:
@@ -477,7 +475,7 @@ class SingleEngine:
 
     def fine(self, row: np.ndarray) -> bool:
         """True when no warning was counted and ``row`` is upright, both wheels down (cheap)."""
-        return not self.data.warning.number.any() and self._faults._fine(row)
+        return not self.data.warning.number.any() and self._faults.fine(row)
 
     def check(
         self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray, ctrl: np.ndarray

@@ -127,6 +127,10 @@ _MIN_TIMESTEP = 1e-6
 _MAX_FRICTION = 10.0
 
 
+PRESETS = ("paper", "indoor", "plain_servo")
+"""The named vehicles (`VehicleParams.paper`, `indoor`, `plain_servo`)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class VehicleParams:
     """Physical and numerical parameters of the vehicle model (SI units).
@@ -464,6 +468,21 @@ class VehicleParams:
         return cls(**values)
 
     @classmethod
+    def resolve(cls, spec: str, *, name: str = "vehicle") -> VehicleParams:
+        """A preset by name (`PRESETS`) or a JSON vehicle file (`from_json`).
+
+        Raises:
+          ValueError: neither, naming ``name`` (e.g. ``"--vehicle"``) and the presets.
+        """
+        if isinstance(spec, str) and spec in PRESETS:
+            return getattr(cls, spec)()
+        if isinstance(spec, str) and spec.endswith(".json"):
+            return cls.from_json(spec)
+        raise ValueError(
+            f"{name} must be one of {', '.join(PRESETS)} or a .json file, got {spec!r}"
+        )
+
+    @classmethod
     def from_ros(
         cls,
         *,
@@ -535,7 +554,7 @@ class VehicleParams:
             raise ValueError(f"base must be a VehicleParams, got {type(base).__name__}")
         return cls.from_dict(
             {
-                **{f.name: getattr(base, f.name) for f in dataclasses.fields(base)},
+                **dataclasses.asdict(base),
                 **fields,
                 "half_width": 0.5 * separation * multipliers[0],
                 "wheel_radius": radius * mean,

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-PRESETS = ("paper", "indoor", "plain_servo")
+PRESETS = ("paper", "indoor", "plain_servo")  # `vehicle.PRESETS`, without importing mujoco
 
 _NOTES: list[str] = []
 
@@ -110,14 +110,7 @@ def vehicle_params(args: argparse.Namespace):
     from twowheel_mj.vehicle import VehicleParams
 
     quiet_mujoco_warnings()
-    if args.vehicle in PRESETS:
-        params = getattr(VehicleParams, args.vehicle)()
-    elif args.vehicle.endswith(".json"):
-        params = VehicleParams.from_json(args.vehicle)
-    else:
-        raise ValueError(
-            f"--vehicle must be one of {', '.join(PRESETS)} or a .json file, got {args.vehicle!r}"
-        )
+    params = VehicleParams.resolve(args.vehicle, name="--vehicle")
     overrides = {name: getattr(args, name) for name in ("friction", "timestep")}
     overrides = {k: v for k, v in overrides.items() if v is not None}
     step = overrides.get("timestep")

@@ -25,8 +25,9 @@ from twowheel_mj.commands._common import (
 )
 
 TRAIL_EVERY = 5
-"""Control periods between trail points (0.1 s at 20 ms): a viewer's user scene holds at most
-``maxgeom`` geoms (10,000 here), enough for 1,000 s of trail."""
+"""Control periods between trail points (0.1 s at 20 ms): the viewer's user scene holds
+``maxgeom`` geoms (100,000 in MuJoCo 4.1's viewer), 10,000 s of trail; past that the trail stops
+growing."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
