@@ -11,7 +11,6 @@ import math
 import numpy as np
 import pytest
 
-from twowheel_mj import kinematics
 from twowheel_mj.cli import main
 from twowheel_mj.programs import program_from_dict
 from twowheel_mj.segments import Planner, Program, Segment

@@ -253,7 +253,7 @@ class TrackEnv(gymnasium.Env):
             friction = float(self.np_random.uniform(*self.friction_range))
         # The wheels' contacts take the wheel's friction (priority 1): one compiled model, its
         # friction written in place, as MuJoCo domain randomisation does (compiling per reset
-        # would cost ~20 ms and a model each, measured). The reference stays planned for the nominal mu.
+        # would cost 20 ms, measured, and a model each). The reference keeps the nominal mu.
         self._stepper.vehicle.model.geom_friction[self._wheel_geoms, 0] = friction
         x0, y0, theta0 = self.program.pose0
         if "pose" in options:  # a chosen start, e.g. to test a recovery
