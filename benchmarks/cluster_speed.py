@@ -12,12 +12,12 @@ apart). Target: the cluster >= 0.85 of the local throughput.
 Part 2 times a 256-run slice of the map on that cluster at several chunk sizes: runs per second,
 and the cost per chunk that the smallest chunks reveal; then each worker's resident memory, now
 and at its peak.
-Part 3 runs 20,000 short runs (1 s simulated each: 20,000 runs of 10 s would take ~7 min on 2
-cores) on a scheduler and 2 workers started as their own processes (``dask scheduler``, ``dask
-worker``, reached at their tcp:// address as on a real cluster), written to a Parquet file chunk
-by chunk, and samples the scheduler's and this client's resident memory (MiB) every 2 s. The
-rows are not held by the client while it runs (they are in the file); the table it returns is
-read back at the end, and its size printed after.
+Part 3 runs 20,000 short runs (1 s simulated each: 20,000 runs of 10 s would take 8-12 min on
+2 cores at 28-40 runs/s) on a scheduler and 2 workers started as their own processes
+(``dask scheduler``, ``dask worker``, reached at their tcp:// address as on a real cluster),
+written to a Parquet file chunk by chunk, and samples the scheduler's and this client's resident
+memory (MiB) every 2 s. The rows are not held by the client while it runs (they are in the
+file); the table it returns is read back at the end, and its size printed after.
 Part 4 sends 5 x 500 chunk-sized tasks (32 cases out, 32 rows back, no physics) through the same
 loop to such a scheduler and prints its memory after each 500: where it levels off.
 """

@@ -12,7 +12,7 @@ Part 2 times the whole 1,000-simulation slip map (10 CoM heights x 10 frictions 
 10 s each): grid, compile, settle, run, metrics. Targets: batch >= 1.7x serial on this
 2-core machine; the map in <= 60 s.
 Part 3 times half the map (500 runs) through `run_sweep` as it runs now, in chunks of
-`MAX_BATCH` cases (checked up front, each chunk's rows written as it ends) against the same
+`MAX_BATCH` cases (checked up front; no output file, so the rows stay in memory) against the same
 cases in one `run_cases` call measured after it (the sweep before chunking), interleaved, best
 of 2. Target: the chunked path >= 0.97 of the one-call throughput.
 """

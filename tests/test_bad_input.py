@@ -1042,6 +1042,9 @@ class _InterruptAfter:
         if done > self.steps:
             raise KeyboardInterrupt
 
+    def start_run(self, to_run: int) -> None:  # as ProgressBar's: nothing to correct
+        pass
+
     def end_line(self) -> None:  # as ProgressBar's: nothing drawn, nothing to end
         pass
 

@@ -171,7 +171,7 @@ def test_progress_counts_cases_with_rate_and_eta():
     bar(2500, 10_000)
     line = stream.getvalue()
     assert " 25.0%   25/100 cases     2.5 cases/s  ETA 30 s" in line, line
-    bar.start_run(50, 50)  # resumed: this run makes 50 cases
+    bar.start_run(50)  # resumed: this run makes 50 cases
     bar(10_000, 10_000)
     assert stream.getvalue().endswith("\n") and "50/50 cases" in stream.getvalue()
     assert not SweepProgress(1, stream=io.StringIO()).enabled  # not a terminal: nothing drawn

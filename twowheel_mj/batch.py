@@ -24,7 +24,7 @@ import numpy as np
 from twowheel_mj import stepping
 from twowheel_mj.grid import CASE_PROFILE, Case
 from twowheel_mj.inputs import integer
-from twowheel_mj.sim import RunPlan, check_program, check_recording_size, plan_run
+from twowheel_mj.sim import RunPlan, plan_run
 from twowheel_mj.stepping import BatchEngine, Schedule, build_trajectory
 from twowheel_mj.trajectory import Trajectory
 from twowheel_mj.vehicle import Vehicle, VehicleParams, read_geometry
@@ -39,6 +39,8 @@ __all__ = [
     "RunResult",
     "SweepInterrupted",
     "check_cases",
+    "check_recorded",
+    "recorded_bytes",
     "run_cases",
 ]
 
@@ -108,20 +110,40 @@ def _build(params: VehicleParams, built: dict[VehicleParams, Vehicle]) -> Vehicl
     return Vehicle(model, sibling.index, read_geometry(model), params)
 
 
-def check_cases(cases: Sequence[Case], *, record_every: int = DEFAULT_RECORD_EVERY) -> None:
-    """Refuse, before any run, a case its vehicle cannot drive or record (as `run_cases` would).
+def recorded_bytes(plan: RunPlan, vehicle: Vehicle, record_every: int) -> float:
+    """Memory a run of ``plan`` records on ``vehicle`` (bytes): its samples' sensordata, ctrl,
+    segment and step, as `twowheel_mj.sim.check_recording_size` counts them."""
+    samples = plan.total_steps / record_every + plan.n_segments + 1
+    return samples * (vehicle.model.nsensordata + 4) * 8
+
+
+def check_recorded(total: float, runs: int, *, what: str = "the sweep's") -> None:
+    """Refuse ``runs`` runs that together record ``total`` bytes, more than
+    `MAX_SWEEP_RECORD_BYTES` (a batch keeps every run's trajectory in memory)."""
+    if total > MAX_SWEEP_RECORD_BYTES:
+        raise ValueError(
+            f"{what} {runs} runs would record {total / 2**30:.3g} GiB (limit "
+            f"{MAX_SWEEP_RECORD_BYTES / 2**30:g} GiB): shorten duration, raise record_every, or "
+            "split the grid (or lower chunk_size)"
+        )
+
+
+def check_cases(cases: Sequence[Case], *, record_every: int = DEFAULT_RECORD_EVERY) -> list[float]:
+    """Refuse, before any run, a case its vehicle cannot drive or record (as `run_cases` would);
+    returns each case's recording size (bytes, `recorded_bytes`) for a chunk's total.
 
     For a sweep split into chunks (`twowheel_mj.sweep.run_sweep`): each chunk plans its own
     cases where it runs, so a bad case in the last chunk would fail after the others ran. The
-    wheel-speed check reads only the wheel radius, servo range and half-width of the compiled
-    model, and the recording check its sensor count and step, so one vehicle is compiled per
-    distinct set of those, not one per variant.
+    plan (`twowheel_mj.sim.plan_run`: wheel speeds against the servo range, the recording's
+    size) reads only the wheel radius, servo range and half-width of the compiled model, and
+    its sensor count and step, so one vehicle is compiled per distinct set of those, not one
+    per variant.
 
     Raises:
       ValueError: as `run_cases` (``cases[i]: ...``).
     """
-    integer("record_every", record_every, minimum=1)
     probes: dict[tuple, Vehicle] = {}
+    sizes = []
     for i, case in enumerate(cases):
         if not isinstance(case, Case):
             raise ValueError(f"cases[{i}] must be a Case, got {type(case).__name__}")
@@ -129,13 +151,13 @@ def check_cases(cases: Sequence[Case], *, record_every: int = DEFAULT_RECORD_EVE
         key = (p.half_width, p.wheel_radius, p.max_wheel_speed, p.timestep, p.wheel_geom)
         if key not in probes:
             probes[key] = Vehicle.build(p)
-        program = case.program()
         try:
-            check_program(program, probes[key])
-            check_recording_size(case.duration, probes[key], record_every=record_every,
-                                 n_segments=len(program.segments))  # fmt: skip
+            plan = plan_run(case.program(), probes[key], record_every=record_every,
+                            profile=CASE_PROFILE)  # fmt: skip
         except ValueError as error:
             raise ValueError(f"cases[{i}]: {error}") from None
+        sizes.append(recorded_bytes(plan, probes[key], record_every))
+    return sizes
 
 
 def run_cases(
@@ -184,15 +206,9 @@ def run_cases(
             )  # fmt: skip
         except ValueError as error:
             raise ValueError(f"cases[{i}]: {error}") from None
-    recorded = sum((p.total_steps / record_every + p.n_segments + 1)
-                   * (vehicles[c.params].model.nsensordata + 4) * 8
+    recorded = sum(recorded_bytes(p, vehicles[c.params], record_every)
                    for c, p in zip(cases, plans, strict=True))  # fmt: skip
-    if recorded > MAX_SWEEP_RECORD_BYTES:  # every run's trajectory is kept in memory
-        raise ValueError(
-            f"the sweep's {len(cases)} runs would record {recorded / 2**30:.3g} GiB (limit "
-            f"{MAX_SWEEP_RECORD_BYTES / 2**30:g} GiB): shorten duration, raise record_every, or "
-            "split the grid"
-        )
+    check_recorded(recorded, len(cases))
     groups: dict[tuple, list[int]] = {}
     for i, (case, plan) in enumerate(zip(cases, plans, strict=True)):
         key = (case.params.timestep, plan.timing_key())

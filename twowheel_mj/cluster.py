@@ -32,7 +32,7 @@ __all__ = ["CLUSTER_CHUNK", "ChunkFailure", "connect", "parse_cluster", "require
 
 CLUSTER_CHUNK = 32
 """Cases per chunk on a cluster. On 2 single-threaded workers, 256 runs of 10 s ran equally fast
-(27-28.5 runs/s) in chunks of 8 to 128 and at 21 runs/s in chunks of 4: each chunk pays a task,
+(26.7-28.5 runs/s) in chunks of 8 to 128 and at 21 runs/s in chunks of 4: each chunk pays a task,
 its cases sent, its rows back, its models compiled and its batch settled (~0.1 s measured). 32
 keeps that cost small, a chunk's work at seconds (32 runs of 10 s: 1.5-3.5 s of one core) and
 its recordings at ~6 MB, and leaves several chunks per worker for the tail
@@ -122,7 +122,7 @@ def connect(cluster: Any) -> Iterator[Any]:
         else:
             try:
                 client = distributed.Client(value, timeout=CONNECT_TIMEOUT)
-            except (OSError, TimeoutError) as error:
+            except OSError as error:  # TimeoutError included
                 raise ValueError(
                     f"cannot reach the Dask scheduler at {value}: {error or type(error).__name__}"
                 ) from None
@@ -163,8 +163,7 @@ def run_chunks(
         while waiting and len(in_flight) < window:
             index = waiting.pop()
             future = client.submit(
-                function, *chunks[index], key=f"twowheel-chunk-{token}-{index}", pure=False,
-                retries=0,
+                function, *chunks[index], key=f"twowheel-chunk-{token}-{index}", retries=0,
             )  # fmt: skip
             in_flight[future] = index
             future.add_done_callback(finished.put)

@@ -53,9 +53,11 @@ class SweepProgress:
         self.last = -1.0
         self.finished = False
 
-    def start_run(self, to_run: int, skipped: int) -> None:
-        """`run_sweep`'s ``on_start``: count only the cases this run makes."""
+    def start_run(self, to_run: int) -> None:
+        """When the first run starts: count only the cases this run makes, and time from now
+        (not from the checks, the resume scan and the cluster's start)."""
         self.n_cases = to_run
+        self.start = time.perf_counter()
 
     def __call__(self, done: float, total: float) -> None:
         now = time.perf_counter()

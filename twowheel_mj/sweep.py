@@ -32,6 +32,7 @@ from twowheel_mj.batch import (
     RunResult,
     SweepInterrupted,
     check_cases,
+    check_recorded,
     run_cases,
 )
 from twowheel_mj.grid import DEFAULT_DURATION, DRIVE_AXES, Case, expand_grid
@@ -379,13 +380,11 @@ def run_sweep(
 
         dask_cluster.parse_cluster(cluster)  # a bad spec fails before any work
     if chunk_size is None:
-        from twowheel_mj.cluster import CLUSTER_CHUNK
-
-        chunk_size = max_batch if cluster is None else CLUSTER_CHUNK
+        chunk_size = max_batch if cluster is None else dask_cluster.CLUSTER_CHUNK
     integer("chunk_size", chunk_size, minimum=1)
     if resume and output is None:
         raise ValueError("resume needs the output file to resume (output=...)")
-    check_cases(cases, record_every=record_every)
+    sizes = check_cases(cases, record_every=record_every)
     # every grid axis is a column (speed and radius too, beside the wheel speeds they give)
     extra = sorted({name for case in cases for name, _ in case.axes} - set(CASE_COLUMNS))
     columns = (*CASE_COLUMNS, *extra, *slip.METRIC_COLUMNS, *RUN_COLUMNS, KEY_COLUMN)
@@ -404,6 +403,8 @@ def run_sweep(
     total = sum(steps[i] for i in todo)
     chunks = [[todo[k] for k in chunk] for chunk in plan_chunks([cases[i] for i in todo],
                                                                  chunk_size)]  # fmt: skip
+    for chunk in chunks:  # each chunk is one batch in memory: refused now, not when it runs
+        check_recorded(sum(sizes[i] for i in chunk), len(chunk), what="a chunk's")
 
     def take(indices: Sequence[int], chunk_rows: Sequence[dict[str, Any] | None]) -> None:
         finished = [(i, row) for i, row in zip(indices, chunk_rows, strict=True) if row]

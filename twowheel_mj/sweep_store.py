@@ -27,7 +27,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from twowheel_mj.outputs import atomic_write, check_output_file, created_folder, is_temporary
+from twowheel_mj.outputs import atomic_write, check_output_file, created_folder
 
 __all__ = ["KEY_COLUMN", "PARTS_SUFFIX", "SweepStore", "format_value", "require_pyarrow"]
 
@@ -138,7 +138,7 @@ class SweepStore:
             return []
         return sorted(
             p for p in self.parts.iterdir()
-            if p.suffix == self.suffix and p.name.startswith("part-") and not is_temporary(p)
+            if p.suffix == self.suffix and p.name.startswith("part-")  # temporaries start "."
         )  # fmt: skip
 
     def _read_columns(self, source: Path) -> tuple[str, ...]:

@@ -179,8 +179,8 @@ def run(args: argparse.Namespace) -> int:
                 f"running {to_run}",
                 file=sys.stderr,
             )
-        if bar is not None and hasattr(bar, "start_run"):
-            bar.start_run(to_run, skipped)
+        if bar is not None:
+            bar.start_run(to_run)
 
     try:
         result = sweep.run_sweep(
