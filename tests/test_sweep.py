@@ -227,3 +227,20 @@ def test_sweep_table_keeps_every_grid_axis_and_drops_into_pandas():
     frame = result.to_pandas()
     assert list(frame.columns) == list(result.columns) and len(frame) == 2
     assert frame.loc[frame["radius"] == 3.6, "speed"].item() == 1.0
+
+
+def test_a_chunk_too_large_to_record_is_refused_before_any_run(monkeypatch):
+    """128 runs of 749 s pass each run's 256 MiB check (20 MiB each) but a chunk of them would
+    record 2.5 GiB: refused up front, naming the chunk, before the 10 s group runs."""
+    from twowheel_mj import batch
+
+    ran = []
+    monkeypatch.setattr(batch, "run_cases", lambda *a, **k: ran.append(1) or [])
+    cases = [
+        *sweep.expand_grid({"v_left": [0.5 + i / 1000 for i in range(128)], "v_right": [1.0]},
+                           duration=749.0),
+        *sweep.expand_grid({"v_left": [0.5], "v_right": [1.0]}, duration=10.0),
+    ]  # fmt: skip
+    with pytest.raises(ValueError, match="a chunk's 128 runs would record 2.*GiB"):
+        sweep.run_sweep(cases, chunk_size=128)
+    assert not ran
