@@ -100,9 +100,8 @@ def _tracker(source, period, hold):
             program, vehicle=vehicle, pose_source=source, control_period=period, max_accel=accel,
             hold=hold,
         )  # fmt: skip
-        if result.fault:  # the tracker keeps what it ran; the table counts it as a fault
-            last = result.trajectory
-            raise SimulationError(result.fault, time=float(last.t[-1]), segment=-1)
+        if result.fault is not None:  # the tracker keeps what it ran; the table shows a fault
+            raise result.fault
         return result.trajectory
 
     return run

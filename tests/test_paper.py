@@ -218,7 +218,8 @@ def test_every_xy_panel_shows_the_direction_and_the_start(paper):
     # The paper is about clockwise against counterclockwise: Fig. 10(a) and (b) are the same
     # circles run opposite ways, told apart only by their arrows.
     panels = {name: xy_panels(figure) for name, figure in paper["figures"].items()}
-    assert sum(map(len, panels.values())) == 1 + 3 + 2 + 1 + 2 + 2  # Figs 2, 4, 10, 9, 11, 16, 18
+    # Figs 2, 4, 10, 9, 11, 16, 18 of the quick job
+    assert sum(map(len, panels.values())) == 1 + 3 + 2 + 1 + 2 + 1 + 1
     for name, axes in panels.items():
         for ax in axes:
             assert check_direction_and_start(ax) >= 1, name
@@ -291,8 +292,8 @@ def test_captions_state_what_their_figures_draw(paper):
             assert draws(panels[0], *path.program.sample(0.05).pose[:, :2].T)
             assert near(stated, 1000 * path.closure), (name, stated)
             checked += 1
-    # L on 9 captions... at least: Fig. 10's and 11's L, Fig. 9's R and slide, 11's drift, two
-    # closures: a claim the job stops making fails here.
+    # At least: the two paths' closures, Fig. 11's drift, Fig. 9's R and its slide's two
+    # omegas, Fig. 10's and 11's L: 8 claims; a claim the job stops making fails here.
     assert checked >= 8, checked
     assert "P stays within" in paper["figures"]["fig11_spins.png"].caption
     assert "slides" in paper["figures"]["fig09_vl7.5.png"].caption
@@ -320,7 +321,9 @@ def test_report_sets_every_figure_beside_the_papers_description(paper):
         assert owners, head
         steady = result.steady
         closed_form = steady.yaw_rate_analytic
-        off = closed_form != 0 and abs(steady.yaw_rate_measured / closed_form - 1) > 0.05
+        off = (
+            closed_form != 0 and abs(steady.yaw_rate_measured / closed_form - 1) > report.SLIDE_REL
+        )
         assert off == (f"(closed form {closed_form:.3g})" in owners[0]), head
     sliding = lines["fig09_vl7.5.png"]
     assert "closed form" in sliding.split(" Ours: ")[1].split(" Where")[0]

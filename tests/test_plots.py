@@ -239,6 +239,7 @@ def test_fig14_hides_no_case_of_the_full_job():
     from twowheel_mj.report import experiments
 
     cases = {case for experiment in experiments() for case in experiment.cases}
+    # The map's view is +-8 m/s; V_L = 10 (Fig. 2's fastest turn) stops on a lifted wheel: no type.
     measured = [(vl, vr, int(classify(vl, vr))) for vl, vr in sorted(cases) if abs(vl) <= 8]
     figure = plots.motion_type_map(measured, caption="Paper Fig. 14")
     assert check_no_text_covers(figure) == 6  # legend, caption, four region labels

@@ -245,7 +245,9 @@ def test_top_view_frames_the_run_and_its_scale_bar_is_true(small_square, square_
         np.concatenate([trajectory.pose[:, :2], trajectory.left, trajectory.right]), axis=0
     )
     true_scale = extent_m / (extent_px - 2)
-    assert true_scale[0] == pytest.approx(true_scale[1], rel=0.02)  # square pixels: top down
+    # Square pixels, top down: measured 0.5% apart; 2% is the trails' 2 px ends and a pixel of
+    # rounding each way on the ~150 px extents.
+    assert true_scale[0] == pytest.approx(true_scale[1], rel=0.02)
     true_scale = float(np.mean(true_scale))
     # The scale bar: a white bar, bottom left, as long as its label says on that scale.
     left, top, right, bottom = renderer.scale_bar_box()
@@ -271,12 +273,16 @@ def test_frames_carry_a_legend_of_the_trails_in_their_patterns(square_frames):
     ]  # fmt: skip
     left, top, right, bottom = renderer.legend_box()
     box = drawn[top:bottom, left:right]
+    # The box is darkened over the scene and written on: measured 99.9% of its pixels changed.
     assert np.abs(box - plain[top:bottom, left:right]).sum(axis=2).astype(bool).mean() > 0.9
     # Each entry's sample line, in its trail's pattern: P solid, the wheels broken (dashed,
     # dash-dot), the plan faint. The sample lines are the rows of grey runs left of the text.
     size = renderer._font_size()
     samples = box[:, 6 : 6 + 3 * size]
-    lit = samples.max(axis=2) > 90
+    # Lit: brighter than the darkened floor (at most 89 of 255, measured) and than nothing the
+    # faint plan line is not (114): 100 splits the gap. A sample line lights 64-100% of its row
+    # (the dashes' gaps), every other row none: 0.3 splits that.
+    lit = samples.max(axis=2) > 100
     lines = [row for row in range(len(lit)) if lit[row].mean() > 0.3]
     groups = np.split(np.array(lines), np.flatnonzero(np.diff(lines) > 1) + 1)
     assert len(groups) == len(render.LEGEND_ENTRIES)

@@ -202,6 +202,20 @@ def test_a_stepper_that_does_not_record_stays_flat(vehicle):
         stepper.trajectory()
 
 
+def test_a_ramped_hold_ends_each_period_on_its_command() -> None:
+    """From rest to (1, 1.2) m/s: one command per physics step on the straight line, the last
+    the target (rtol 1e-12: the division by the wheel radius and back)."""
+    stepper = Stepper(VehicleParams.paper(), hold="ramp")
+    stepper.reset()
+    obs = stepper.step(1.0, 1.2)
+    assert np.array_equal(obs.command, [1.0, 1.2])
+    n = stepper.control_steps
+    sent = np.array(stepper._loop.change_ctrl) * stepper.wheel_radius  # one per physics step
+    np.testing.assert_allclose(sent, np.outer(np.arange(1, n + 1) / n, [1.0, 1.2]), rtol=1e-12)
+    with pytest.raises(ValueError, match="hold must be one of"):
+        Stepper(VehicleParams.paper(), hold="cubic")
+
+
 def test_a_period_that_could_turn_pi_is_refused(vehicle):
     """The heading is followed between observations: the paper car's fastest spin (10.5 m/s
     over L = 1.8 m, 5.83 rad/s) turns pi in 0.539 s."""

@@ -13,7 +13,6 @@ from twowheel_mj.profiles import profile_program
 from twowheel_mj.programs import bowtie, stadium
 from twowheel_mj.segments import Program, Segment
 from twowheel_mj.sim import simulate
-from twowheel_mj.stepper import Stepper
 from twowheel_mj.tracker import (
     Gains,
     body_error,
@@ -156,7 +155,7 @@ def test_tracker_beats_open_loop_under_slip(slippery) -> None:
     accel = VehicleParams.paper().accel_limit
     open_loop = simulate(SHORT, vehicle=slippery, max_accel=accel)
     run = track(SHORT, vehicle=slippery, pose_source="truth", max_accel=accel)
-    assert run.fault == ""
+    assert run.fault is None
     open_closure = analysis.closure_error(open_loop, SHORT)
     open_deviation = path_deviation(open_loop.pose[:, :2], SHORT)
     # Open loop must actually slip here, or the comparison proves nothing: > 5 mm off.
@@ -176,40 +175,37 @@ def test_a_ramped_hold_keeps_the_bowtie_corners_under_slip(slippery) -> None:
     """At a 20 ms period, holding each command as a jump slips the wheels on mu = 0.3 (ramps
     planned for mu = 1) and overshoots the bow-tie's corners: measured 9.6 mm off the path.
     Ramping each command over its period measured 1.79 mm, inside the 3.43 mm of the best
-    segment-end variant (README table); bounds 2.5 mm and 5 mm."""
+    segment-end variant (README table). Bounds: the ramp must stay under 2.5 mm (between its
+    1.79 and the 3.43 it must beat), the jumps above 5 mm (about half their 9.6: a planted
+    ramp that still jumps cannot pass both)."""
     accel = VehicleParams.paper().accel_limit
     runs = {
         hold: track(bowtie(), vehicle=slippery, control_period=0.02, max_accel=accel, hold=hold)
         for hold in ("step", "ramp")
     }
     assert runs["ramp"].path_deviation < 2.5e-3 < 5e-3 < runs["step"].path_deviation
-    assert runs["ramp"].closure_error < 1e-4  # measured 0.03 mm
-
-
-def test_a_ramped_hold_ends_each_period_on_its_command() -> None:
-    stepper = Stepper(VehicleParams.paper(), hold="ramp")
-    stepper.reset()
-    obs = stepper.step(1.0, 1.2)
-    assert np.array_equal(obs.command, [1.0, 1.2])
-    sent = np.array(stepper._loop.change_ctrl) * stepper.wheel_radius  # one per physics step
-    np.testing.assert_allclose(sent, np.outer(np.arange(1, 11) / 10, [1.0, 1.2]), rtol=1e-12)
-    with pytest.raises(ValueError, match="hold must be one of"):
-        Stepper(VehicleParams.paper(), hold="cubic")
+    # Closure measured 0.03 mm: under 0.1 mm keeps it below every other variant's (0.26 mm at
+    # best, the 10 ms tracker with jumps).
+    assert runs["ramp"].closure_error < 1e-4
 
 
 def test_tracker_converges_reversing_from_an_offset_start() -> None:
     # A 5 m straight driven backwards, started 5 cm to the side of it. Linearised, the lateral
     # error is critically damped over the travelled distance s: e_y = e_0 (1 + s/ell) e^(-s/ell)
-    # with ell = L / 2 = 0.9 m, 0.024 e_0 after 5 m. Bound: a tenth of the offset, leaving room
+    # with ell = L / 2 = 0.9 m, 0.025 e_0 after 5 m. Bound: a tenth of the offset, leaving room
     # for the ramps, where the speed and so the lateral gain are low.
     program = Program((Segment.straight(5.0, speed=-1.0), Segment.halt(0.5)), half_width=L)
     offset = 0.05
     run = track(program, VehicleParams.paper(), start_pose=(0.0, offset, 0.0))
-    assert run.fault == ""
+    assert run.fault is None
     final = run.trajectory.pose[-1]
-    assert final[0] == pytest.approx(-5.0, abs=0.1 * offset)  # it reversed the whole way
+    # It reversed the whole way: the along-track end measured 0.16 mm past -5 m, bound the
+    # same tenth of the offset (the lateral end measured 1.3 mm).
+    assert final[0] == pytest.approx(-5.0, abs=0.1 * offset)
     assert abs(final[1]) < 0.1 * offset
-    assert run.path_deviation == pytest.approx(offset, rel=0.02)  # the start is the worst
+    # The start is the worst point: measured 5 cm + 1.3e-9 m; 2% allows the first period's
+    # motion, before the law has turned the vehicle back, to add at most 1 mm.
+    assert run.path_deviation == pytest.approx(offset, rel=0.02)
 
 
 # Bad inputs ---------------------------------------------------------------------------------

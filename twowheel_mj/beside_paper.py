@@ -13,8 +13,6 @@ import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from twowheel_mj.motion import MotionType, classify
 
 SLIDE_REL = 0.05
@@ -147,8 +145,7 @@ def cases_shown(results: Sequence[CaseResult]) -> str:
             parts.append(f"{head} stopped: {run.error}")
             continue
         if steady is None:  # a halt: how far P crept
-            drift = np.linalg.norm(run.physics.pose[:, :2] - run.physics.pose[0, :2], axis=1)
-            parts.append(f"{head} halts, P within {_mm(float(drift.max()))}")
+            parts.append(f"{head} halts, P within {_mm(result.drift)}")
             continue
         measured = MotionType(result.measured_type) if result.measured_type else None
         kind = "?" if measured is None else measured.roman
@@ -157,10 +154,9 @@ def cases_shown(results: Sequence[CaseResult]) -> str:
         radius = steady.radius_measured
         shape = "" if not math.isfinite(radius) else f", R {radius:.3g} m"
         if planned in (MotionType.IV, MotionType.VI):
-            drift = np.linalg.norm(run.physics.pose[:, :2] - run.physics.pose[0, :2], axis=1)
-            shape = f", P within {_mm(float(drift.max()))}"
+            shape = f", P within {_mm(result.drift)}"
         rate, closed_form = steady.yaw_rate_measured, steady.yaw_rate_analytic
-        off = closed_form != 0 and abs(rate / closed_form - 1) > SLIDE_REL
+        off = result.slides
         rate_text = "0" if abs(rate) < 1e-6 else f"{rate:.3g}"  # a straight run's 1e-12
         parts.append(
             f"{head} type {kind}, omega {rate_text} rad/s {_turn(rate)}"

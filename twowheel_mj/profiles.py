@@ -137,6 +137,12 @@ class CommandProfile:
         rise = self.speeds[index + 1] - self.speeds[index]
         return np.where(width > 0, rise / np.where(width > 0, width, 1.0), 0.0)
 
+    def segment_at(self, t: np.ndarray) -> np.ndarray:
+        """The program segment each time t (s) falls in (a knot belongs to the interval after
+        it), shape t.shape, int."""
+        interval = np.searchsorted(self.times, np.asarray(t, dtype=float), side="right") - 1
+        return self.segment[np.clip(interval, 0, len(self.segment) - 1)]
+
     def schedule(self, timestep: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The per-physics-step staircase: (starts (K + 1,), speeds (K, 2) m/s, segment (K,)).
 
@@ -147,9 +153,7 @@ class CommandProfile:
         steps = int(round(self.duration / timestep))
         mid = (np.arange(steps) + 0.5) * timestep
         speeds = self.speeds_at(mid)
-        interval = np.clip(np.searchsorted(self.times, mid, side="right") - 1, 0,
-                           len(self.segment) - 1)  # fmt: skip
-        segment = self.segment[interval]
+        segment = self.segment_at(mid)
         if steps == 0:  # no physics step: one empty piece, so the run is its settled sample
             return np.zeros(2, dtype=np.int64), self.speeds[:1].copy(), self.segment[:1].copy()
         change = np.any(speeds[1:] != speeds[:-1], axis=1) | (segment[1:] != segment[:-1])

@@ -21,6 +21,7 @@ temporary name in the target folder, renamed when complete: an interrupted rende
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import shutil
@@ -85,6 +86,18 @@ FRAME_MARGIN = 0.08
 
 SCALE_BAR_FRACTION = 0.2
 """The scale bar is the longest 1, 2 or 5 x 10^k m that fits in this fraction of the width."""
+
+PLAN_SAMPLE = 0.05
+"""Sample interval of the planned path (s) for the guide and the top view's framing."""
+
+BOX_PAD = 6
+"""Inner margin of the overlay, legend and scale-bar boxes (px)."""
+
+LINE_SPACING, CHAR_WIDTH = 1.3, 0.62
+"""Text line height and a character's width, in font sizes (DejaVu Sans Mono)."""
+
+BOX_SHADE = 0.35
+"""What of the scene shows through a text box (its brightness is multiplied by this)."""
 
 LEGEND_ENTRIES = (
     ("P", None, 255),
@@ -379,6 +392,7 @@ class VideoRenderer:
         model = vehicle.model
         self._model = model
         self._data = mujoco.MjData(model)
+        self._plan = None if program is None else program.sample(PLAN_SAMPLE)  # guide, framing
         self._trails = self._build_trails() if options.trails else []
         lines = _Lines.concat(self._trails)
         self._lines = lines.take(np.argsort(lines.t_end, kind="stable"))
@@ -410,6 +424,14 @@ class VideoRenderer:
         if options.camera == "top":
             fovy = math.radians(float(model.cam_fovy[self._camera]))
             self.top_position, self.metres_per_pixel = self._frame_extent(fovy)
+        # What every frame draws the same, worked out once: the scale bar and the legend's
+        # sample lines (a dash of the trail as half a sample line, 3 font sizes long).
+        self._bar_box, self._bar_pixels = self.scale_bar_box(), self.scale_bar_pixels()
+        metres = self.scale_bar_metres()
+        self._bar_label = "" if metres is None else f"{metres:g} m"
+        sample = 3 * self._font_size()
+        along = np.arange(sample) * DASH[0][0] / (sample / 2)
+        self._legend_lit = [np.flatnonzero(_on(along, pattern)) for _, pattern, _ in LEGEND_ENTRIES]
 
     def _frame_extent(self, fovy: float) -> tuple[np.ndarray, float]:
         """Camera position (m) and metres per pixel at the floor for a top view with vertical
@@ -420,8 +442,8 @@ class VideoRenderer:
         (keeping it clear of them would shrink the stadium 1.56x in a 640x360 frame)."""
         tr = self.trajectory
         points = [tr.pose[:, :2], tr.left, tr.right]
-        if self.program is not None:
-            plan = self.program.sample(0.05)
+        if self._plan is not None:
+            plan = self._plan
             points += [plan.pose[:, :2], plan.left, plan.right]
         points = np.concatenate(points)
         low, high = points.min(axis=0), points.max(axis=0)
@@ -454,8 +476,8 @@ class VideoRenderer:
         ]
 
     def _build_guide(self) -> _Lines:
-        assert self.program is not None
-        plan = self.program.sample(0.05)
+        assert self._plan is not None
+        plan = self._plan
         lines = _trail(plan.t, plan.pose[:, :2], plan.segment, None, width=1.0, alpha=0.45)
         white = np.tile(np.float32(GUIDE_RGBA), (len(lines.rgba), 1))
         return dataclasses.replace(lines, rgba=white)
@@ -571,26 +593,20 @@ class VideoRenderer:
         ]
 
     def _overlay(self, image: np.ndarray, i: int) -> None:
-        from PIL import Image, ImageDraw
 
         lines = self.overlay_lines(i)
-        font = self._font
-        size = font.size if hasattr(font, "size") else 11
-        pad, step = 6, int(size * 1.3)
-        box_w = min(image.shape[1], int(size * 0.62 * max(map(len, lines))) + 2 * pad)
+        size = self._font_size()
+        pad, step = BOX_PAD, int(size * LINE_SPACING)
+        box_w = min(image.shape[1], int(size * CHAR_WIDTH * max(map(len, lines))) + 2 * pad)
         box_h = min(image.shape[0], step * len(lines) + 2 * pad)
-        region = image[:box_h, :box_w]
-        region[...] = (region * 0.35).astype(np.uint8)
-        patch = Image.fromarray(region)
-        draw = ImageDraw.Draw(patch)
-        for k, text in enumerate(lines):
-            draw.text((pad, pad + k * step), text, fill=(255, 255, 255), font=font)
-        region[...] = np.asarray(patch)
+        with _text_box(image, (0, 0, box_w, box_h)) as draw:
+            for k, text in enumerate(lines):
+                draw.text((pad, pad + k * step), text, fill=(255, 255, 255), font=self._font)
 
     def _legend_size(self) -> tuple[int, int]:
         size = self._font_size()
-        pad, step = 6, int(size * 1.3)
-        text = int(size * 0.62 * max(len(label) for label, _, _ in LEGEND_ENTRIES))
+        pad, step = BOX_PAD, int(size * LINE_SPACING)
+        text = int(size * CHAR_WIDTH * max(len(label) for label, _, _ in LEGEND_ENTRIES))
         return (3 * size + text + 3 * pad, step * len(LEGEND_ENTRIES) + 2 * pad)
 
     def legend_box(self) -> tuple[int, int, int, int]:
@@ -612,9 +628,9 @@ class VideoRenderer:
 
     def _scale_bar_size(self, length: float) -> tuple[int, int]:
         """Size (px) of the scale bar's box for a bar ``length`` px long."""
-        pad = 6
-        label = int(self._font_size() * 0.62 * 6)  # '500 m'
-        return (int(max(length, label)) + 2 * pad, int(self._font_size() * 1.3) + 3 * pad)
+        label = int(self._font_size() * CHAR_WIDTH * 6)  # '500 m'
+        return (int(max(length, label)) + 2 * BOX_PAD,
+                int(self._font_size() * LINE_SPACING) + 3 * BOX_PAD)  # fmt: skip
 
     def scale_bar_pixels(self) -> int:
         """The scale bar's length (px): `scale_bar_metres` / `metres_per_pixel`, rounded."""
@@ -630,48 +646,33 @@ class VideoRenderer:
 
     def _legend(self, image: np.ndarray) -> None:
         """What each trail is, bottom right: a sample of its line pattern and its name."""
-        from PIL import Image, ImageDraw
 
-        left, top, right, bottom = self.legend_box()
         size = self._font_size()
-        pad, step = 6, int(size * 1.3)
-        sample = 3 * size
-        region = image[top:bottom, left:right]
-        region[...] = (region * 0.35).astype(np.uint8)
-        patch = Image.fromarray(region)
-        draw = ImageDraw.Draw(patch)
-        metres_per_px = 0.45 / (sample / 2)  # a dash of the trail as half the sample line
-        for k, (label, pattern, grey) in enumerate(LEGEND_ENTRIES):
-            y = pad + k * step + step // 2
-            along = np.arange(sample) * metres_per_px
-            on = _on(along, pattern)
-            for x in np.flatnonzero(on):
-                draw.line([(pad + x, y - 1), (pad + x, y + 1)], fill=(grey, grey, grey))
-            draw.text((2 * pad + sample, pad + k * step), label, fill=(255, 255, 255),
-                      font=self._font)  # fmt: skip
-        region[...] = np.asarray(patch)
+        pad, step = BOX_PAD, int(size * LINE_SPACING)
+        with _text_box(image, self.legend_box()) as draw:
+            for k, ((label, _, grey), lit) in enumerate(zip(LEGEND_ENTRIES, self._legend_lit,
+                                                            strict=True)):  # fmt: skip
+                y = pad + k * step + step // 2
+                for x in lit:
+                    draw.line([(pad + x, y - 1), (pad + x, y + 1)], fill=(grey, grey, grey))
+                draw.text((2 * pad + 3 * size, pad + k * step), label, fill=(255, 255, 255),
+                          font=self._font)  # fmt: skip
 
     def _scale_bar(self, image: np.ndarray) -> None:
         """A white bar of `scale_bar_metres` on the floor's scale, its length written above it,
         bottom left (top view only: the track camera's perspective has no single scale)."""
-        from PIL import Image, ImageDraw
 
-        box = self.scale_bar_box()
+        box = self._bar_box
         if box is None:
             return
         left, top, right, bottom = box
-        pad, length = 6, self.scale_bar_pixels()
-        region = image[top:bottom, left:right]
-        region[...] = (region * 0.35).astype(np.uint8)
-        patch = Image.fromarray(region)
-        draw = ImageDraw.Draw(patch)
-        y = region.shape[0] - pad - 2
-        draw.rectangle([(pad, y - 1), (pad + length - 1, y + 1)], fill=(255, 255, 255))
-        for x in (pad, pad + length - 1):  # end ticks
-            draw.line([(x, y - 4), (x, y + 1)], fill=(255, 255, 255))
-        draw.text((pad, pad), f"{self.scale_bar_metres():g} m", fill=(255, 255, 255),
-                  font=self._font)  # fmt: skip
-        region[...] = np.asarray(patch)
+        pad, length = BOX_PAD, self._bar_pixels
+        with _text_box(image, box) as draw:
+            y = bottom - top - pad - 2
+            draw.rectangle([(pad, y - 1), (pad + length - 1, y + 1)], fill=(255, 255, 255))
+            for x in (pad, pad + length - 1):  # end ticks
+                draw.line([(x, y - 4), (x, y + 1)], fill=(255, 255, 255))
+            draw.text((pad, pad), self._bar_label, fill=(255, 255, 255), font=self._font)
 
     def close(self) -> None:
         """Free the OpenGL context."""
@@ -848,3 +849,17 @@ def read_video(path: str | Path) -> np.ndarray:
     width, height = meta["size"]
     frames = [np.frombuffer(frame, dtype=np.uint8).reshape(height, width, 3) for frame in reader]
     return np.stack(frames) if frames else np.zeros((0, height, width, 3), dtype=np.uint8)
+
+
+@contextlib.contextmanager
+def _text_box(image: np.ndarray, box: tuple[int, int, int, int]):
+    """A Pillow ``ImageDraw`` on ``image``'s pixel box (left, top, right, bottom), the scene
+    darkened to `BOX_SHADE` behind it; written back into ``image`` when the block ends."""
+    from PIL import Image, ImageDraw
+
+    left, top, right, bottom = box
+    region = image[top:bottom, left:right]
+    region[...] = (region * BOX_SHADE).astype(np.uint8)
+    patch = Image.fromarray(region)
+    yield ImageDraw.Draw(patch)
+    region[...] = np.asarray(patch)

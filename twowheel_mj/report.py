@@ -265,17 +265,11 @@ def caption_facts(
         f"{float(kinematics.yaw_rate(run.v_left, run.v_right, half_width)):.3g} rad/s"
         for run in runs
     )
-    drifts = [
-        float(np.max(np.linalg.norm(run.physics.pose[:, :2] - run.physics.pose[0, :2], axis=1)))
-        for run in runs
-        if run.physics is not None
-    ]
+    drifts = [result.drift for result in results if result.drift is not None]
     slides = []
     for result in results:
         steady, run = result.steady, result.run
-        if steady is None or steady.yaw_rate_analytic == 0:
-            continue
-        if abs(steady.yaw_rate_measured / steady.yaw_rate_analytic - 1) > SLIDE_REL:
+        if result.slides:
             slides.append(
                 f"({run.v_left:g}, {run.v_right:g}) asks {result.lateral_accel:.2f} m/s^2 of the "
                 f"centre of mass and slides: omega {steady.yaw_rate_measured:.3g} rad/s "
@@ -324,6 +318,23 @@ class CaseResult:
     final_error: tuple[float, float] | None
     measured_type: int
     lateral_accel: float
+
+    @property
+    def drift(self) -> float | None:
+        """How far the measured P strays from its start (m), the farthest sample; None if the
+        run stopped before any physics."""
+        pose = None if self.run.physics is None else self.run.physics.pose
+        return None if pose is None else float(np.max(np.linalg.norm(pose[:, :2] - pose[0, :2],
+                                                                      axis=1)))  # fmt: skip
+
+    @property
+    def slides(self) -> bool:
+        """The measured omega is off the closed form's by more than `SLIDE_REL` (a turning
+        case only: a straight or a halt has no relative error)."""
+        steady = self.steady
+        if steady is None or steady.yaw_rate_analytic == 0:
+            return False
+        return abs(steady.yaw_rate_measured / steady.yaw_rate_analytic - 1) > SLIDE_REL
 
 
 @dataclasses.dataclass(frozen=True)

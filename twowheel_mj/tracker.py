@@ -76,13 +76,14 @@ import math
 
 import numpy as np
 
-from twowheel_mj import analysis
+from twowheel_mj import analysis, kinematics
 from twowheel_mj.inputs import choice, finite_number
 from twowheel_mj.odometry import Encoders, Odometry, OdometryParams
 from twowheel_mj.profiles import CommandProfile, profile_program
 from twowheel_mj.segments import Program
 from twowheel_mj.sim import check_program
 from twowheel_mj.stepper import Stepper
+from twowheel_mj.stepping import SimulationError
 from twowheel_mj.trajectory import Trajectory
 from twowheel_mj.vehicle import Vehicle, VehicleParams
 
@@ -189,7 +190,7 @@ class TrackingRun:
       clamped: control periods whose command was scaled into the servo range.
       pose_source: "truth" or "odometry".
       gains: the gains used.
-      fault: the `SimulationError` message when a fault ended the run early, else "".
+      fault: the `SimulationError` that ended the run early (its time and segment), or None.
     """
 
     trajectory: Trajectory
@@ -200,7 +201,7 @@ class TrackingRun:
     clamped: int
     pose_source: str
     gains: Gains
-    fault: str = ""
+    fault: SimulationError | None = None
 
 
 def path_deviation(points: np.ndarray, program: Program) -> float:
@@ -237,9 +238,8 @@ def _distance_to_segment(xy, segment, begin, finish, half_width: float) -> np.nd
         rel = xy - begin[:2]
         along = np.clip(rel @ edge / float(edge @ edge), 0.0, 1.0)
         return np.linalg.norm(rel - along[:, None] * edge, axis=1)
-    radius = speed / rate  # signed: the centre is on the left for R > 0
-    theta0 = float(begin[2])
-    centre = begin[:2] + radius * np.array([-math.sin(theta0), math.cos(theta0)])
+    radius = speed / rate  # signed: the centre is on the left for R > 0 (eq. 15)
+    centre = kinematics.circle_center(begin, segment.v_left, segment.v_right, half_width)
     sweep = rate * segment.duration  # the radius vector turns with the heading
     rel = xy - centre
     start = math.atan2(begin[1] - centre[1], begin[0] - centre[0])
@@ -317,10 +317,8 @@ def track(
     reference = profile.pose(observed_at)
     middle = (np.arange(periods) + 0.5) * period
     speeds = profile.speeds_at(middle)
-    v_ref = 0.5 * (speeds[:, 0] + speeds[:, 1])
-    omega_ref = (speeds[:, 1] - speeds[:, 0]) / (2.0 * profile.half_width)
-    interval = np.searchsorted(profile.times, middle, side="right") - 1
-    labels = profile.segment[np.clip(interval, 0, len(profile.segment) - 1)]
+    v_ref, omega_ref = kinematics.to_twist(speeds[:, 0], speeds[:, 1], profile.half_width)
+    labels = profile.segment_at(middle)
 
     observation = stepper.reset(program.pose0 if start_pose is None else start_pose)
     encoders = Encoders(odometry, seed=seed)
@@ -333,7 +331,7 @@ def track(
         error = body_error(pose, reference[k])
         v, omega = kanayama_command(error, float(v_ref[k]), float(omega_ref[k]), gains)
         v_left, v_right, scaled = clamp_to_servos(
-            v - omega * length, v + omega * length, stepper.max_wheel_speed
+            *kinematics.from_twist(v, omega, length), stepper.max_wheel_speed
         )
         clamped += scaled
         observation = stepper.step(v_left, v_right, segment=int(labels[k]))
@@ -358,5 +356,5 @@ def track(
         clamped=clamped,
         pose_source=pose_source,
         gains=gains,
-        fault="" if stepper.fault is None else str(stepper.fault),
+        fault=stepper.fault,
     )
