@@ -9,7 +9,7 @@ of the distance between the planned and the measured final position of P (m), fo
 - closed loop: each segment ends on its planned distance / heading change (measured from the
   plan), judged by odometry or by ground truth; with ramps that decelerate into the target
   (the default), and with step commands, bare and compensated by a 0.2 s stop lead and heading
-  hold k = 2 1/s on straights (`twowheel_mj.closed_loop`).
+  hold k = 2 1/s on straights (`twowheel_mj.control.closed_loop`).
 
 The odometry is nominal (the vehicle is built as designed), so its only errors are slip.
 """
@@ -18,11 +18,11 @@ from __future__ import annotations
 
 import dataclasses
 
-from twowheel_mj import analysis
-from twowheel_mj.closed_loop import simulate_closed_loop
-from twowheel_mj.programs import bowtie, stadium
-from twowheel_mj.sim import simulate
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.analytic.programs import bowtie, stadium
+from twowheel_mj.control.closed_loop import simulate_closed_loop
+from twowheel_mj.physics import analysis
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 FRICTIONS = (1.0, 0.3)
 LEAD, GAIN = 0.2, 2.0

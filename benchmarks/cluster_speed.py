@@ -41,9 +41,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from sweep_speed import MAP_GRID  # noqa: E402
 
-from twowheel_mj import sweep  # noqa: E402
-from twowheel_mj.cluster import CLUSTER_CHUNK  # noqa: E402
-from twowheel_mj.vehicle import VehicleParams  # noqa: E402
+from twowheel_mj.physics.vehicle import VehicleParams  # noqa: E402
+from twowheel_mj.study import sweep  # noqa: E402
+from twowheel_mj.study.cluster import CLUSTER_CHUNK  # noqa: E402
 
 MIB = 2**20
 
@@ -190,7 +190,7 @@ def part4(rounds: int, chunks: int) -> None:
     """The scheduler's memory over many chunk-sized tasks (cases out, rows back, no physics)."""
     import distributed
 
-    from twowheel_mj.cluster import run_chunks
+    from twowheel_mj.study.cluster import run_chunks
 
     cases = sweep.expand_grid({"v_left": list(np.linspace(0, 1, CLUSTER_CHUNK)), "friction":
                                [0.5]}, duration=1.0)  # fmt: skip

@@ -5,13 +5,13 @@ Run:  python benchmarks/env_speed.py [--periods 2000] [--repeats 7]
 All at a 20 ms control period (10 physics steps of 2 ms) on the paper vehicle, interleaved in
 one process, min over the repeats of the time per control period:
 
-- core: the stepping core's own loop (`twowheel_mj.stepping.run`) driving a `Schedule` whose
+- core: the stepping core's own loop (`twowheel_mj.physics.stepping.run`) driving a `Schedule` whose
   command changes every period, recording every period: what `simulate` pays for the same
   commands (settling excluded);
 - bare mj_step: ``mj_step(model, data, nstep=10)`` alone, no servo model, recording or checks;
-- stepper: `twowheel_mj.stepper.Stepper.step` (commands checked, sample and fault check every
+- stepper: `twowheel_mj.control.stepper.Stepper.step` (commands checked, sample and fault check every
   period, an `Observation` built);
-- env: `twowheel_mj.env.TrackEnv.step` (the above plus the reference, observation vector,
+- env: `twowheel_mj.control.env.TrackEnv.step` (the above plus the reference, observation vector,
   reward), and through ``gymnasium.make`` (its order-enforcing and checking wrappers).
 
 The machine is noisy: only the ratios measured side by side mean anything, and the times are
@@ -27,9 +27,9 @@ import time
 import mujoco
 import numpy as np
 
-from twowheel_mj.stepper import Stepper
-from twowheel_mj.stepping import Schedule, SingleEngine, run
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.control.stepper import Stepper
+from twowheel_mj.physics.stepping import Schedule, SingleEngine, run
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 STEPS_PER_PERIOD = 10
 
@@ -41,7 +41,7 @@ def main() -> None:
     args = parser.parse_args()
     import gymnasium
 
-    from twowheel_mj import env as track
+    from twowheel_mj.control import env as track
 
     n = args.periods
     vehicle = Vehicle.build(VehicleParams.paper())

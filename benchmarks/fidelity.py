@@ -5,7 +5,7 @@ Run:  python benchmarks/fidelity.py [--markdown]
 Cases are the paper's (L = 1.8 m): Fig. 2 (V_R = 5 m/s, several V_L), Figs. 3/4/6 (V_L = 0, 2,
 -2 with several V_R, heading pi/2), Figs. 8-12 (the summary items' examples). Each runs one
 constant-speed segment; radius, yaw rate and centre speed are measured after the start
-transient (twowheel_mj.analysis.steady_state). A case is in the no-slip regime when its lateral
+transient (twowheel_mj.physics.analysis.steady_state). A case is in the no-slip regime when its lateral
 acceleration V_P^2/|R| is below half the friction limit mu g (1 - f_c); the targets apply there.
 Then spins, halt, straight, and the two paper paths open loop.
 """
@@ -18,12 +18,13 @@ import statistics
 
 import numpy as np
 
-from twowheel_mj import analysis, kinematics
-from twowheel_mj.motion import classify
-from twowheel_mj.programs import bowtie, stadium
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import SimulationError, simulate
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.motion import classify
+from twowheel_mj.analytic.programs import bowtie, stadium
+from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.physics import analysis
+from twowheel_mj.physics.sim import SimulationError, simulate
+from twowheel_mj.physics.vehicle import Vehicle
 
 FIG2 = [(v_left, 5.0) for v_left in (-2.0, 0.0, 2.0, 4.0, 4.5, 5.5, 6.0, 8.0)]
 FIG3 = [(0.0, v_right) for v_right in (-5.0, -2.0, 2.0, 5.0)]

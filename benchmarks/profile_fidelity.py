@@ -30,11 +30,12 @@ import time
 
 import numpy as np
 
-from twowheel_mj import analysis, kinematics
-from twowheel_mj.programs import bowtie, stadium
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import SimulationError, plan_run, simulate
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.programs import bowtie, stadium
+from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.physics import analysis
+from twowheel_mj.physics.sim import SimulationError, plan_run, simulate
+from twowheel_mj.physics.vehicle import Vehicle
 
 FIG2 = [(v_left, 5.0) for v_left in (-2.0, 0.0, 2.0, 4.0, 4.5, 5.5, 6.0, 8.0)]
 FIG4 = [(2.0, v_right) for v_right in (-1.0, 0.0, 1.0, 3.0, 5.0)]

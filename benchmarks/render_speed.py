@@ -2,7 +2,7 @@
 
 Measures, in one run on this machine:
 
-- frames/s of `twowheel_mj.render.VideoRenderer.frame` (pose replay, trails, caster, overlay)
+- frames/s of `twowheel_mj.render.video.VideoRenderer.frame` (pose replay, trails, caster, overlay)
   over the stadium run, against a bare ``Renderer.update_scene`` + ``render`` loop at the same
   size and camera (target ratio >= 0.9). The two loops alternate in rounds and each reports its
   median round, so that a background burst on a 2-core machine does not favour either;
@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from twowheel_mj import render  # first: sets MUJOCO_GL before mujoco is imported
-from twowheel_mj.programs import stadium
+from twowheel_mj.analytic.programs import stadium
+from twowheel_mj.render import video as render  # first: sets MUJOCO_GL before mujoco is imported
 
 
 def _fps(loop, frames: int) -> float:
@@ -40,8 +40,8 @@ def _fps(loop, frames: int) -> float:
 def render_loops(options: render.VideoOptions, rounds: int, per_round: int) -> dict[str, float]:
     import mujoco
 
-    from twowheel_mj.sim import simulate
-    from twowheel_mj.vehicle import Vehicle
+    from twowheel_mj.physics.sim import simulate
+    from twowheel_mj.physics.vehicle import Vehicle
 
     vehicle = Vehicle.build()
     program = stadium(half_width=vehicle.geometry.half_width)

@@ -19,9 +19,9 @@ import time
 
 import mujoco
 
-from twowheel_mj.programs import stadium
-from twowheel_mj.sim import plan_run, settled_data, simulate
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.analytic.programs import stadium
+from twowheel_mj.physics.sim import plan_run, settled_data, simulate
+from twowheel_mj.physics.vehicle import Vehicle
 
 
 def main() -> None:

@@ -19,12 +19,12 @@ import time
 import mujoco
 import numpy as np
 
-from twowheel_mj import kinematics
-from twowheel_mj.analysis import fit_circle
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import raise_on_warning, simulate
-from twowheel_mj.stepping import SingleEngine
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.physics.analysis import fit_circle
+from twowheel_mj.physics.sim import raise_on_warning, simulate
+from twowheel_mj.physics.stepping import SingleEngine
+from twowheel_mj.physics.vehicle import Vehicle
 
 V_LEFT, V_RIGHT = 2.0, 1.0
 

@@ -25,9 +25,9 @@ import time
 
 import numpy as np
 
-from twowheel_mj import sweep
-from twowheel_mj.sim import simulate
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.study import sweep
 
 MAP_GRID = {
     "com_height": list(np.linspace(0.4, 3.1, 10)),

@@ -8,15 +8,15 @@ mu = 0.3 with the ramps planned for mu = 1 (the floor is slipperier than the pla
 
     closure error / worst path deviation   (mm)
 
-- closure error: |final P - planned final P| (`twowheel_mj.analysis.closure_error`);
+- closure error: |final P - planned final P| (`twowheel_mj.physics.analysis.closure_error`);
 - worst path deviation: the largest distance of P, over every sample, from the nearest point of
-  the planned path (exact lines, arcs and points; `twowheel_mj.tracker.path_deviation`). A
+  the planned path (exact lines, arcs and points; `twowheel_mj.control.tracker.path_deviation`). A
   spatial measure, not time-aligned, so that variants whose segments end on their conditions
   (and so run late or early) are measured on the same footing.
 
 Rows: open loop (ramp, step), the closed-loop segment ends of benchmarks/closed_loop_table.py
 (ramp, step, step with a 0.2 s stop lead and a heading hold k = 2 1/s; judged by odometry or
-truth), and the Kanayama tracker (`twowheel_mj.tracker.track`, default gains) fed the true pose
+truth), and the Kanayama tracker (`twowheel_mj.control.tracker.track`, default gains) fed the true pose
 or its odometry, at its default 10 ms control period and at 20 ms, and fed the true pose at
 4 ms. Odometry is nominal (the vehicle built as designed), so its only errors are slip. The
 open-loop and segment-end runs are sampled every 10 ms, the tracker every control period.
@@ -32,14 +32,14 @@ from __future__ import annotations
 import dataclasses
 import time
 
-from twowheel_mj import analysis
-from twowheel_mj.closed_loop import simulate_closed_loop
-from twowheel_mj.programs import bowtie, scaled, stadium
-from twowheel_mj.segments import Program
-from twowheel_mj.sim import simulate
-from twowheel_mj.stepping import SimulationError
-from twowheel_mj.tracker import path_deviation, track
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.analytic.programs import bowtie, scaled, stadium
+from twowheel_mj.analytic.segments import Program
+from twowheel_mj.control.closed_loop import simulate_closed_loop
+from twowheel_mj.control.tracker import path_deviation, track
+from twowheel_mj.physics import analysis
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.stepping import SimulationError
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 CASES = (  # (column, friction, ramps planned for this friction instead of the floor's)
     ("mu 1", 1.0, None),

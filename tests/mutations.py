@@ -35,7 +35,7 @@ def _one(name, path, old, new, *tests):
     return Mutation(name, path, ((old, new),), tests)
 
 
-PLOTS, NOTEBOOK = "twowheel_mj/plots.py", "notebooks/slip_effects.ipynb"
+PLOTS, NOTEBOOK = "twowheel_mj/paper/plots.py", "notebooks/slip_effects.ipynb"
 
 MUTATIONS = (
     _one(
@@ -86,94 +86,94 @@ MUTATIONS = (
         "tests/test_notebook.py",
     ),
     _one(
-        "fit-no-polish", "twowheel_mj/analysis.py",
+        "fit-no-polish", "twowheel_mj/physics/analysis.py",
         "for _ in range(5):  # Gauss-Newton", "for _ in range(0):  # Gauss-Newton",
         "tests/test_analysis.py",
     ),
     _one(
-        "fit-step-reversed", "twowheel_mj/analysis.py",
+        "fit-step-reversed", "twowheel_mj/physics/analysis.py",
         "center = center + step", "center = center - step",
         "tests/test_analysis.py",
     ),
     _one(
-        "classify-straight-5x", "twowheel_mj/motion.py",
+        "classify-straight-5x", "twowheel_mj/analytic/motion.py",
         "no_turn = np.abs(difference) <= tol", "no_turn = np.abs(difference) <= 5 * tol",
         "tests/test_motion.py",
     ),
     _one(
-        "classify-spin-halt-2x", "twowheel_mj/motion.py",
+        "classify-spin-halt-2x", "twowheel_mj/analytic/motion.py",
         "no_travel = np.abs(total) <= tol", "no_travel = np.abs(total) <= 2 * tol",
         "tests/test_motion.py",
     ),
     _one(
-        "sweep-flip-one-sample-short", "twowheel_mj/stepping.py",
+        "sweep-flip-one-sample-short", "twowheel_mj/physics/stepping.py",
         "self.n_recorded[sim] = self._samples", "self.n_recorded[sim] = self._samples - 1",
         "tests/test_sweep.py::test_a_flip_stops_only_that_run_at_the_serial_runners_time",
     ),
     _one(
-        "report-prints-analytic-as-measured", "twowheel_mj/report.py",
+        "report-prints-analytic-as-measured", "twowheel_mj/paper/report.py",
         "_num(steady.yaw_rate_measured),", "_num(steady.yaw_rate_analytic),",
         "tests/test_paper.py::test_report_rows_are_the_measurements_of_their_own_runs",
     ),
     _one(
-        "render-chooses-no-backend", "twowheel_mj/render.py",
+        "render-chooses-no-backend", "twowheel_mj/render/video.py",
         "\nselect_gl_backend()  # before anything", "\npass  # before anything",
         "tests/test_render.py::test_the_renderer_chooses_a_headless_backend_before_mujoco_loads",
     ),
     _one(
-        "stepper-holds-one-step-long", "twowheel_mj/stepper.py",
+        "stepper-holds-one-step-long", "twowheel_mj/control/stepper.py",
         "loop.advance(self.control_steps)", "loop.advance(self.control_steps + 1)",
         "tests/test_stepper.py::test_stepped_commands_equal_the_program_bit_for_bit",
     ),
     _one(
-        "loop-drops-the-period-end-sample", "twowheel_mj/stepper.py",
+        "loop-drops-the-period-end-sample", "twowheel_mj/control/stepper.py",
         "                loop.sample()  # a period end is always a sample", "                pass",
         "tests/test_stepper.py::test_every_period_end_is_a_sample",
     ),
     _one(
-        "twist-omega-sign", "twowheel_mj/kinematics.py",
+        "twist-omega-sign", "twowheel_mj/analytic/kinematics.py",
         "return _scalar_or_array(speed - rate * length), _scalar_or_array(speed + rate * length)",
         "return _scalar_or_array(speed + rate * length), _scalar_or_array(speed - rate * length)",
         "tests/test_stepper.py::test_drive_twist_reports_r_2",
     ),
     _one(
-        "ros-separation-taken-as-l", "twowheel_mj/vehicle.py",
+        "ros-separation-taken-as-l", "twowheel_mj/physics/vehicle.py",
         '"half_width": 0.5 * separation * multipliers[0],',
         '"half_width": separation * multipliers[0],',
         "tests/test_stepper.py::test_from_ros_maps_the_parameters",
     ),
     _one(
-        "env-error-lateral-sign", "twowheel_mj/env.py",
+        "env-error-lateral-sign", "twowheel_mj/control/env.py",
         "                -s * dx + c * dy,", "                s * dx - c * dy,",
         "tests/test_env.py::test_observation_errors_are_in_the_body_frame",
     ),
     _one(
-        "stepper-fault-never-checked", "twowheel_mj/stepper.py",
+        "stepper-fault-never-checked", "twowheel_mj/control/stepper.py",
         "            loop.check()\n        except SimulationError",
         "            pass\n        except SimulationError",
         "tests/test_stepper.py::test_a_fault_ends_the_episode",
     ),
     _one(
-        "stepper-ramp-hold-jumps", "twowheel_mj/stepper.py",
+        "stepper-ramp-hold-jumps", "twowheel_mj/control/stepper.py",
         "loop.send(start + change * (i / n), accel, self._segment)",
         "loop.send(start + change, accel, self._segment)",
         "tests/test_tracker.py::test_a_ramped_hold_ends_each_period_on_its_command",
         "tests/test_tracker.py::test_a_ramped_hold_keeps_the_bowtie_corners_under_slip",
     ),
     _one(
-        "tracker-published-reverse-heading-gain", "twowheel_mj/tracker.py",
+        "tracker-published-reverse-heading-gain", "twowheel_mj/control/tracker.py",
         "max(abs(v_ref) * gains.k_theta", "max(v_ref * gains.k_theta", "tests/test_tracker.py",
     ),
     _one(
-        "tracker-lateral-term-sign", "twowheel_mj/tracker.py",
+        "tracker-lateral-term-sign", "twowheel_mj/control/tracker.py",
         "omega_ref + v_ref * gains.k_y", "omega_ref - v_ref * gains.k_y", "tests/test_tracker.py",
     ),
     _one(
-        "tracker-body-error-lateral-sign", "twowheel_mj/tracker.py",
+        "tracker-body-error-lateral-sign", "twowheel_mj/control/tracker.py",
         "-sin * dx + cos * dy", "sin * dx + cos * dy", "tests/test_tracker.py",
     ),
     _one(
-        "tracker-deviation-arc-direction", "twowheel_mj/tracker.py",
+        "tracker-deviation-arc-direction", "twowheel_mj/control/tracker.py",
         "math.copysign(1.0, sweep) * (np.arctan2", "(np.arctan2", "tests/test_tracker.py",
     ),
 )  # fmt: skip

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from twowheel_mj.analysis import fit_circle
+from twowheel_mj.physics.analysis import fit_circle
 
 
 def test_fit_circle_recovers_a_known_circle():

@@ -64,15 +64,20 @@ from pathlib import Path
 
 import pytest
 
-from twowheel_mj import calibration, inputs, kinematics, outputs, programs, render, report, sweep
+from twowheel_mj.analytic import kinematics, programs
+from twowheel_mj.analytic.motion import classify, classify_array
+from twowheel_mj.analytic.segments import Planner, Program, Segment
 from twowheel_mj.cli import COMMAND_MODULES, main
-from twowheel_mj.closed_loop import simulate_closed_loop
-from twowheel_mj.motion import classify, classify_array
-from twowheel_mj.odometry import OdometryParams
-from twowheel_mj.segments import Planner, Program, Segment
-from twowheel_mj.sim import SimulationError, simulate
-from twowheel_mj.stepper import Stepper
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.control import calibration
+from twowheel_mj.control.closed_loop import simulate_closed_loop
+from twowheel_mj.control.odometry import OdometryParams
+from twowheel_mj.control.stepper import Stepper
+from twowheel_mj.paper import report
+from twowheel_mj.physics.sim import SimulationError, simulate
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.render import video as render
+from twowheel_mj.study import sweep, sweep_result
+from twowheel_mj.utils import inputs, outputs
 
 NAN, INF = math.nan, math.inf
 
@@ -834,9 +839,9 @@ API_CASES = [
         sweep.expand_grid({"v_left": [1]}, duration=0.5), base=_P)),
     _api("huge", "run_sweep 1e6 s", "GiB|duration", lambda c, t: sweep.run_sweep(
         {"v_left": [1]}, duration=1e6)),
-    _api("name", "SweepResult.column", "no column", lambda c, t: sweep.SweepResult(
+    _api("name", "SweepResult.column", "no column", lambda c, t: sweep_result.SweepResult(
         ("a",), ({"a": 1},)).column("b")),
-    _api("output", "SweepResult.to_csv", "output folder", lambda c, t: sweep.SweepResult(
+    _api("output", "SweepResult.to_csv", "output folder", lambda c, t: sweep_result.SweepResult(
         ("a",), ({"a": 1},)).to_csv(t / "file.txt" / "out.csv")),
     # calibration
     _api("name", "square_program direction", "direction", lambda c, t: calibration.square_program(

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from twowheel_mj import calibration
 from twowheel_mj.cli import main
-from twowheel_mj.odometry import OdometryParams
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.control import calibration
+from twowheel_mj.control.odometry import OdometryParams
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 R, L, SIDE = 0.35, 1.8, 4.0
 

@@ -7,8 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from twowheel_mj.analytic.programs import bowtie, stadium
+from twowheel_mj.analytic.segments import Program, Segment
 from twowheel_mj.cli import main
-from twowheel_mj.closed_loop import (
+from twowheel_mj.control.closed_loop import (
     Arrive,
     ClosedLoopSegment,
     Distance,
@@ -17,10 +19,8 @@ from twowheel_mj.closed_loop import (
     closed_loop_program,
     simulate_closed_loop,
 )
-from twowheel_mj.programs import bowtie, stadium
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import simulate
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 L = 1.8
 

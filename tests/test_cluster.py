@@ -14,8 +14,9 @@ import time
 
 import pytest
 
-from twowheel_mj import cli, sweep
-from twowheel_mj.vehicle import VehicleParams
+from twowheel_mj import cli
+from twowheel_mj.physics.vehicle import VehicleParams
+from twowheel_mj.study import sweep, sweep_result
 
 distributed = pytest.importorskip("distributed")  # the test extra installs it
 
@@ -46,7 +47,7 @@ def cases() -> list[sweep.Case]:
 
 
 @pytest.fixture(scope="module")
-def local(cases) -> sweep.SweepResult:
+def local(cases) -> sweep_result.SweepResult:
     return sweep.run_sweep(cases, nthread=2)
 
 
@@ -61,7 +62,7 @@ def test_cluster_rows_are_bit_identical_to_the_local_run(client, cases, local, c
     result = sweep.run_sweep(cases[:count], cluster=client, chunk_size=chunk_size)
     assert result.columns == local.columns
     # CSV text holds every float with 17 digits, so equal text is equal bits (NaN included).
-    assert result.to_csv() == sweep.SweepResult(local.columns, local.rows[:count]).to_csv()
+    assert result.to_csv() == sweep_result.SweepResult(local.columns, local.rows[:count]).to_csv()
     assert [row["case_key"] for row in result.rows] == [sweep.case_key(c) for c in cases[:count]]
     assert len({row["case_key"] for row in result.rows}) == count
 
@@ -74,7 +75,7 @@ def test_a_failing_chunk_is_reported_once_and_the_rest_is_kept(client, cases, lo
     log = tmp_path / "calls.log"
 
     def break_rows(path: str) -> None:  # runs in each worker process
-        from twowheel_mj import sweep as worker_sweep
+        from twowheel_mj.study import sweep as worker_sweep
 
         original = worker_sweep._row
 
@@ -88,7 +89,7 @@ def test_a_failing_chunk_is_reported_once_and_the_rest_is_kept(client, cases, lo
         worker_sweep._row, worker_sweep._original_row = row, original
 
     def mend_rows() -> None:
-        from twowheel_mj import sweep as worker_sweep
+        from twowheel_mj.study import sweep as worker_sweep
 
         worker_sweep._row = getattr(worker_sweep, "_original_row", worker_sweep._row)
 
@@ -161,7 +162,7 @@ def test_ctrl_c_on_a_cluster_keeps_the_finished_chunks_and_cancels_the_rest(
     kept = _cells(out)[1:]
     assert 4 <= len(kept) == len(stop.value.table) < len(cases)
     expected = {row["case_key"]: row for row in local.rows}
-    table = sweep.SweepResult(local.columns, tuple(expected[c[-1]] for c in kept))
+    table = sweep_result.SweepResult(local.columns, tuple(expected[c[-1]] for c in kept))
     assert out.read_text() == table.to_csv()  # each kept row is the local run's, whole
     # the chunks in flight were cancelled: a running one ends (a thread cannot be stopped),
     # none starts; the wait is bounded, not timed
@@ -266,7 +267,7 @@ def test_cluster_and_parquet_need_their_extra_named_in_one_line(tmp_path, capsys
     ],
 )
 def test_cli_bad_cluster_options_exit_2_with_one_line(argv, message, capsys, monkeypatch):
-    monkeypatch.setattr("twowheel_mj.cluster.CONNECT_TIMEOUT", 1.0)  # nothing listens on 9
+    monkeypatch.setattr("twowheel_mj.study.cluster.CONNECT_TIMEOUT", 1.0)  # nothing listens on 9
     assert cli.main(["sweep", "--grid", "v_left=1", "--duration", "0.4", "--quiet", *argv]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
@@ -274,7 +275,7 @@ def test_cli_bad_cluster_options_exit_2_with_one_line(argv, message, capsys, mon
 
 def test_cli_failed_chunks_exit_1_with_one_line(monkeypatch, capsys):
     def run_sweep(cases, **options):
-        table = sweep.SweepResult(("a",), ())
+        table = sweep_result.SweepResult(("a",), ())
         raise sweep.SweepFailed("1 chunk(s) failed and were not retried: ...", table, [])
 
     monkeypatch.setattr(sweep, "run_sweep", run_sweep)

@@ -1,4 +1,4 @@
-"""The Gymnasium environment ``twowheel_mj/Track-v0`` (`twowheel_mj.env`)."""
+"""The Gymnasium environment ``twowheel_mj/Track-v0`` (`twowheel_mj.control.env`)."""
 
 import math
 import subprocess
@@ -11,7 +11,7 @@ import pytest
 gym = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-from twowheel_mj import env as track  # noqa: E402  (registers the id)
+from twowheel_mj.control import env as track  # noqa: E402  (registers the id)
 
 # check_env recommends actions normalised to [-1, 1]; ours are SI units on purpose (the issue's
 # and ROS's convention; gymnasium.wrappers.RescaleAction normalises them). Every other warning
@@ -32,7 +32,7 @@ def test_make_after_import_twowheel_mj():
     code = (
         "import gymnasium as gym, twowheel_mj\n"
         "gym.make('twowheel_mj/Track-v0')\n"
-        "gym.make('twowheel_mj.env:twowheel_mj/Track-v0', action='twist')\n"
+        "gym.make('twowheel_mj.control.env:twowheel_mj/Track-v0', action='twist')\n"
         "print('ok')\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
@@ -186,7 +186,7 @@ def test_indoor_robot_on_a_scaled_program():
     """The car-sized built-ins are refused on the indoor robot (its servos reach 0.22 m/s); the
     stadium scaled to it (lengths x 0.08 / 1.8, speeds x 0.1) passes check_env and keeps its
     observations in the space."""
-    from twowheel_mj.programs import scaled, stadium
+    from twowheel_mj.analytic.programs import scaled, stadium
 
     with pytest.raises(ValueError, match="beyond the wheel servo range"):
         track.TrackEnv(vehicle="indoor")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from twowheel_mj import kinematics as kin
+from twowheel_mj.analytic import kinematics as kin
 
 L = 1.8  # m, the paper's half width
 

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from twowheel_mj import kinematics as kin
-from twowheel_mj.motion import (
+from twowheel_mj.analytic import kinematics as kin
+from twowheel_mj.analytic.motion import (
     DEFAULT_TOL,
     MotionType,
     classified_radius,

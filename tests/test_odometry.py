@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from twowheel_mj import kinematics
-from twowheel_mj.odometry import (
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.control.odometry import (
     EXACT_MIN_TURN,
     Encoders,
     Odometry,
@@ -16,10 +17,9 @@ from twowheel_mj.odometry import (
     dead_reckon,
     integrate_increment,
 )
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import simulate
-from twowheel_mj.trajectory import Trajectory
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.trajectory import Trajectory
+from twowheel_mj.physics.vehicle import Vehicle
 
 R, L = 0.35, 1.8
 NOMINAL = OdometryParams.nominal(R, L)

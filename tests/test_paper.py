@@ -19,9 +19,11 @@ from figure_checks import (
     xy_panels,
 )
 
-from twowheel_mj import kinematics, plots, render, report
+from twowheel_mj.analytic import kinematics
 from twowheel_mj.cli import main
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.paper import plots, report
+from twowheel_mj.physics.vehicle import Vehicle
+from twowheel_mj.render import video as render
 
 
 @pytest.fixture(scope="module")

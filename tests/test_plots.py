@@ -18,13 +18,13 @@ from figure_checks import (
 )
 from PIL import Image
 
-from twowheel_mj import plots
-from twowheel_mj.analysis import CaseRun
-from twowheel_mj.motion import classify
-from twowheel_mj.programs import bowtie
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import simulate
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.analytic.motion import classify
+from twowheel_mj.analytic.programs import bowtie
+from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.paper import plots
+from twowheel_mj.physics.analysis import CaseRun
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.vehicle import Vehicle
 
 AGREE = {(2.0, -2.0): 0.01, (2.0, 0.0): 0.005}
 """Largest distance (m) of a physics path from its closed-form curve, for the cases where the two
@@ -50,8 +50,8 @@ def test_importing_plots_neither_loads_the_renderer_nor_chooses_a_gl_backend():
     # A fresh interpreter: this one has imported render (and conftest set MUJOCO_GL) already.
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
     probe = (
-        "import os, sys; import twowheel_mj.plots; "
-        "print('twowheel_mj.render' in sys.modules, 'MUJOCO_GL' in os.environ)"
+        "import os, sys; import twowheel_mj.paper.plots; "
+        "print('twowheel_mj.render.video' in sys.modules, 'MUJOCO_GL' in os.environ)"
     )
     result = subprocess.run(
         [sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True
@@ -236,7 +236,7 @@ def test_xy_panels_show_the_direction_and_each_reference_in_its_lines_style(runs
 def test_fig14_hides_no_case_of_the_full_job():
     # Every case `twowheel-mj paper` marks (not only the quick job's): a legend inside the axes
     # hid the cases at V_R = -5 m/s, and the region labels sat on (V_R, V_L) = (+-5, 0).
-    from twowheel_mj.report import experiments
+    from twowheel_mj.paper.report import experiments
 
     cases = {case for experiment in experiments() for case in experiment.cases}
     # The map's view is +-8 m/s; V_L = 10 (Fig. 2's fastest turn) stops on a lifted wheel: no type.

@@ -26,12 +26,13 @@ import math
 import numpy as np
 import pytest
 
-from twowheel_mj import analysis, kinematics
-from twowheel_mj.profiles import profile_program
-from twowheel_mj.programs import bowtie, stadium
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import simulate
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.profiles import profile_program
+from twowheel_mj.analytic.programs import bowtie, stadium
+from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.physics import analysis
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 PAPER_L = 1.8
 PATH_TARGET = 0.005

@@ -8,11 +8,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from twowheel_mj import kinematics
-from twowheel_mj.motion import classify
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import SimulationError, simulate
-from twowheel_mj.vehicle import Vehicle
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.motion import classify
+from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.physics.sim import SimulationError, simulate
+from twowheel_mj.physics.vehicle import Vehicle
 
 speeds = st.floats(min_value=-12.0, max_value=12.0, allow_nan=False)  # servo limit: 10.5 m/s
 durations = st.floats(min_value=0.0, max_value=3.0, allow_nan=False)

@@ -10,13 +10,13 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from twowheel_mj import render
+from twowheel_mj.analytic.motion import MotionType
+from twowheel_mj.analytic.programs import stadium
+from twowheel_mj.analytic.segments import Program, Segment
 from twowheel_mj.cli import main
-from twowheel_mj.motion import MotionType
-from twowheel_mj.programs import stadium
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import simulate
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.render import video as render
 
 SMALL = render.VideoOptions(width=160, height=96, fps=10, speed=4.0, camera="top")
 
@@ -45,7 +45,7 @@ def drive(vehicle):
 def _backend_in_a_fresh_process(**env):
     """MUJOCO_GL as a new interpreter sees it after importing the renderer (and then mujoco)."""
     code = (
-        "import os, sys; import twowheel_mj.render as r; import mujoco; "
+        "import os, sys; import twowheel_mj.render.video as r; import mujoco; "
         "print(os.environ.get('MUJOCO_GL', ''), r.gl_backend())"
     )
     clean = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}

@@ -6,9 +6,15 @@ import math
 import numpy as np
 import pytest
 
-from twowheel_mj.motion import MotionType
-from twowheel_mj.programs import bowtie, load_program, program_from_dict, program_to_dict, stadium
-from twowheel_mj.segments import Program, Segment
+from twowheel_mj.analytic.motion import MotionType
+from twowheel_mj.analytic.programs import (
+    bowtie,
+    load_program,
+    program_from_dict,
+    program_to_dict,
+    stadium,
+)
+from twowheel_mj.analytic.segments import Program, Segment
 
 L = 1.8
 

@@ -13,15 +13,15 @@ import math
 import numpy as np
 import pytest
 
-from twowheel_mj import analysis
+from twowheel_mj.analytic.motion import MotionType, classify
+from twowheel_mj.analytic.profiles import profile_program
+from twowheel_mj.analytic.programs import bowtie, stadium
+from twowheel_mj.analytic.segments import Program, Segment
 from twowheel_mj.cli import main
-from twowheel_mj.motion import MotionType, classify
-from twowheel_mj.profiles import profile_program
-from twowheel_mj.programs import bowtie, stadium
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import SimulationError, simulate
-from twowheel_mj.trajectory import CSV_COLUMNS, META_COLUMNS, REFERENCE_COLUMNS, Trajectory
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics import analysis
+from twowheel_mj.physics.sim import SimulationError, simulate
+from twowheel_mj.physics.trajectory import CSV_COLUMNS, META_COLUMNS, REFERENCE_COLUMNS, Trajectory
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 
 @pytest.fixture(scope="module")

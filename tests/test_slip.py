@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from twowheel_mj import slip, sweep
-from twowheel_mj.trajectory import Trajectory
-from twowheel_mj.vehicle import VehicleParams
+from twowheel_mj.physics.trajectory import Trajectory
+from twowheel_mj.physics.vehicle import VehicleParams
+from twowheel_mj.study import slip, sweep
 
 PAPER = VehicleParams()
 F_C = PAPER.caster_weight_share  # 0.2424...
@@ -136,7 +136,7 @@ def test_gripping_reverse_turn_is_not_a_slide():
     # Sideslip is measured against the direction of travel: atan2(lateral, forward) would read
     # ~180 deg for any reverse run and flag every gripping reverse turn as sliding. Forward and
     # reverse mirror each other.
-    from twowheel_mj import sweep
+    from twowheel_mj.study import sweep
 
     result = sweep.run_sweep({"v_left": [-2.0, 2.0], "v_right": [-1.0, 1.0]}, duration=6.0)
     for row in result.rows:

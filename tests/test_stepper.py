@@ -1,4 +1,4 @@
-"""The step API (`twowheel_mj.stepper`), twists, ROS parameters and the L-bound planner.
+"""The step API (`twowheel_mj.control.stepper`), twists, ROS parameters and the L-bound planner.
 
 The stepper is the same core as `simulate`: a command sequence held for a program's segment
 durations must give that program's trajectory bit for bit, and a twist must equal its
@@ -11,12 +11,12 @@ import math
 import numpy as np
 import pytest
 
+from twowheel_mj.analytic.programs import program_from_dict
+from twowheel_mj.analytic.segments import Planner, Program, Segment
 from twowheel_mj.cli import main
-from twowheel_mj.programs import program_from_dict
-from twowheel_mj.segments import Planner, Program, Segment
-from twowheel_mj.sim import simulate
-from twowheel_mj.stepper import Stepper
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.control.stepper import Stepper
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 L = 1.8
 SEGMENTS = (Segment(1.0, 1.5, 2.0), Segment(2.0, 1.0, 1.0), Segment(-1.0, 1.0, 0.6))
@@ -282,7 +282,7 @@ def test_the_readme_stepper_example_circles_at_r():
     0.2 m (eq. 15). Fitted after the first second: radius 0.19999959 m measured, bound 0.1% (the
     servo feedforward holds a steady turn to 0.03%); the step from rest shifts the centre by
     4.6 mm from (0, 0.2) (the start transient), bound 1 cm."""
-    from twowheel_mj.analysis import fit_circle
+    from twowheel_mj.physics.analysis import fit_circle
 
     namespace: dict = {}
     exec(compile(readme_block("stepper-example"), "README.md", "exec"), namespace)

@@ -9,10 +9,11 @@ import sys
 import numpy as np
 import pytest
 
-from twowheel_mj import cli, slip, sweep
-from twowheel_mj.progress import SweepProgress
-from twowheel_mj.sim import SimulationError, simulate
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj import cli
+from twowheel_mj.physics.sim import SimulationError, simulate
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.study import slip, sweep
+from twowheel_mj.utils.progress import SweepProgress
 
 TRAJECTORY_FIELDS = (
     "t", "pose", "left", "right", "segment", "com", "v_forward", "yaw_rate", "wheel_speed",
@@ -232,7 +233,7 @@ def test_sweep_table_keeps_every_grid_axis_and_drops_into_pandas():
 def test_a_chunk_too_large_to_record_is_refused_before_any_run(monkeypatch):
     """128 runs of 749 s pass each run's 256 MiB check (20 MiB each) but a chunk of them would
     record 2.5 GiB: refused up front, naming the chunk, before the 10 s group runs."""
-    from twowheel_mj import batch
+    from twowheel_mj.study import batch
 
     ran = []
     monkeypatch.setattr(batch, "run_cases", lambda *a, **k: ran.append(1) or [])

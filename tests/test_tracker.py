@@ -8,12 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from twowheel_mj import analysis
-from twowheel_mj.profiles import profile_program
-from twowheel_mj.programs import bowtie, stadium
-from twowheel_mj.segments import Program, Segment
-from twowheel_mj.sim import simulate
-from twowheel_mj.tracker import (
+from twowheel_mj.analytic.profiles import profile_program
+from twowheel_mj.analytic.programs import bowtie, stadium
+from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.control.tracker import (
     Gains,
     body_error,
     clamp_to_servos,
@@ -21,7 +19,9 @@ from twowheel_mj.tracker import (
     path_deviation,
     track,
 )
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics import analysis
+from twowheel_mj.physics.sim import simulate
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 L = 1.8
 GAINS = Gains(k_x=2.0, k_y=3.0, k_theta=4.0, k_heading=0.5)

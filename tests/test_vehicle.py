@@ -9,8 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from twowheel_mj.stepping import ServoFeedforward
-from twowheel_mj.vehicle import (
+from twowheel_mj.physics.stepping import ServoFeedforward
+from twowheel_mj.physics.vehicle import (
     Vehicle,
     VehicleIndex,
     VehicleParams,
@@ -243,8 +243,8 @@ def test_default_wheel_scales_change_nothing() -> None:
 
 def test_the_clis_preset_names_are_the_vehicles():
     """The CLI keeps its own copy (its start must not import mujoco): the two agree."""
-    from twowheel_mj import vehicle
     from twowheel_mj.commands import _common
+    from twowheel_mj.physics import vehicle
 
     assert _common.PRESETS == vehicle.PRESETS
     for name in vehicle.PRESETS:

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
+from twowheel_mj.analytic.profiles import profile_program
+from twowheel_mj.analytic.programs import stadium
 from twowheel_mj.cli import main
 from twowheel_mj.commands import view
-from twowheel_mj.profiles import profile_program
-from twowheel_mj.programs import stadium
-from twowheel_mj.stepper import Stepper
-from twowheel_mj.vehicle import Vehicle, VehicleParams
+from twowheel_mj.control.stepper import Stepper
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 
 
 def test_no_display_is_one_line_and_exit_2(monkeypatch, capsys):

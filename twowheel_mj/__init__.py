@@ -4,10 +4,10 @@ The analytic half (`kinematics`, `motion`, `segments`, `programs`, `profiles`) i
 only and is imported here. The physics names a user reaches for first (`simulate`,
 `VehicleParams`, `Vehicle`, `Trajectory`, `simulate_closed_loop`, `Stepper`) are exported too,
 but loaded on first use, so ``import twowheel_mj`` does not load MuJoCo (unless gymnasium is
-already imported: then `twowheel_mj.env` registers ``twowheel_mj/Track-v0``).
+already imported: then `twowheel_mj.control.env` registers ``twowheel_mj/Track-v0``).
 """
 
-from twowheel_mj.kinematics import (
+from twowheel_mj.analytic.kinematics import (
     center_speed,
     circle_center,
     from_twist,
@@ -18,25 +18,25 @@ from twowheel_mj.kinematics import (
     wheel_speeds,
     yaw_rate,
 )
-from twowheel_mj.motion import MotionType, classify, classify_array
-from twowheel_mj.profiles import CommandProfile, profile_program
-from twowheel_mj.programs import bowtie, load_program, program_from_dict, stadium
-from twowheel_mj.segments import KinematicTrajectory, Planner, Program, Segment
+from twowheel_mj.analytic.motion import MotionType, classify, classify_array
+from twowheel_mj.analytic.profiles import CommandProfile, profile_program
+from twowheel_mj.analytic.programs import bowtie, load_program, program_from_dict, stadium
+from twowheel_mj.analytic.segments import KinematicTrajectory, Planner, Program, Segment
 
 __version__ = "0.1.0"
 
 if "gymnasium" in __import__("sys").modules:  # register Track-v0 only if it costs no import
-    from twowheel_mj import env as _env  # noqa: F401
+    from twowheel_mj.control import env as _env  # noqa: F401
 
 _PHYSICS = {  # name -> module, imported on first use (they load mujoco)
-    "simulate": "twowheel_mj.sim",
-    "SimulationError": "twowheel_mj.stepping",
-    "Trajectory": "twowheel_mj.trajectory",
-    "Vehicle": "twowheel_mj.vehicle",
-    "VehicleParams": "twowheel_mj.vehicle",
-    "simulate_closed_loop": "twowheel_mj.closed_loop",
-    "Stepper": "twowheel_mj.stepper",
-    "track": "twowheel_mj.tracker",
+    "simulate": "twowheel_mj.physics.sim",
+    "SimulationError": "twowheel_mj.physics.stepping",
+    "Trajectory": "twowheel_mj.physics.trajectory",
+    "Vehicle": "twowheel_mj.physics.vehicle",
+    "VehicleParams": "twowheel_mj.physics.vehicle",
+    "simulate_closed_loop": "twowheel_mj.control.closed_loop",
+    "Stepper": "twowheel_mj.control.stepper",
+    "track": "twowheel_mj.control.tracker",
 }
 
 

@@ -67,7 +67,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     it succeeds, or folded into that line.
     """
     from twowheel_mj.commands._common import take_notes
-    from twowheel_mj.outputs import Terminated, sigterm_raises
+    from twowheel_mj.utils.outputs import Terminated, sigterm_raises
 
     take_notes()  # none left from an earlier call in this process
     command = PROG

@@ -47,7 +47,7 @@ def add_vehicle_options(parser: argparse.ArgumentParser) -> None:
 
 def add_motion_options(parser: argparse.ArgumentParser, *, transitions: bool) -> None:
     """--profile, --start, --max-accel (and --transition for programs of several segments)."""
-    group = parser.add_argument_group("motion profile (twowheel_mj.profiles)")
+    group = parser.add_argument_group("motion profile (twowheel_mj.analytic.profiles)")
     group.add_argument(
         "--profile",
         choices=("ramp", "step"),
@@ -78,9 +78,9 @@ def add_motion_options(parser: argparse.ArgumentParser, *, transitions: bool) ->
 
 
 def motion_options(args: argparse.Namespace, vehicle) -> dict[str, Any]:
-    """The profile keywords of `twowheel_mj.sim.simulate` the options describe, with the
+    """The profile keywords of `twowheel_mj.physics.sim.simulate` the options describe, with the
     acceleration limit resolved (for the JSON output too)."""
-    from twowheel_mj.inputs import finite_number
+    from twowheel_mj.utils.inputs import finite_number
 
     if args.max_accel is None:
         accel = vehicle.params.accel_limit
@@ -107,7 +107,7 @@ def vehicle_params(args: argparse.Namespace):
     """The VehicleParams the options describe (mujoco is imported here, not at CLI start)."""
     import dataclasses
 
-    from twowheel_mj.vehicle import VehicleParams
+    from twowheel_mj.physics.vehicle import VehicleParams
 
     quiet_mujoco_warnings()
     params = VehicleParams.resolve(args.vehicle, name="--vehicle")
@@ -131,8 +131,8 @@ def check_outputs(args: argparse.Namespace, vehicle) -> None:
       ValueError: one line naming the option's value.
     """
     from twowheel_mj.commands._video import video_options
-    from twowheel_mj.outputs import check_output_file
-    from twowheel_mj.render import check_frame_size
+    from twowheel_mj.render.video import check_frame_size
+    from twowheel_mj.utils.outputs import check_output_file
 
     options = video_options(args)
     if options is not None:

@@ -1,6 +1,6 @@
 """``--video FILE`` and the render options, shared by the subcommands that produce a Trajectory.
 
-The options become a `twowheel_mj.render.VideoOptions` here, so the renderer itself never sees an
+The options become a `twowheel_mj.render.video.VideoOptions` here, so the renderer itself never sees an
 ``argparse.Namespace``.
 """
 
@@ -10,7 +10,7 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
-from twowheel_mj.render import (
+from twowheel_mj.render.video import (
     CAMERAS,
     VideoInfo,
     VideoOptions,
@@ -19,9 +19,9 @@ from twowheel_mj.render import (
 )
 
 if TYPE_CHECKING:  # vehicle imports mujoco: not at CLI start
-    from twowheel_mj.segments import Program
-    from twowheel_mj.trajectory import Trajectory
-    from twowheel_mj.vehicle import Vehicle
+    from twowheel_mj.analytic.segments import Program
+    from twowheel_mj.physics.trajectory import Trajectory
+    from twowheel_mj.physics.vehicle import Vehicle
 
 __all__ = ["add_video_options", "video_from_args", "video_options"]
 

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 from twowheel_mj.commands._common import add_vehicle_options, dumps, vehicle_params
 
 if TYPE_CHECKING:  # calibration imports mujoco: not at CLI start
-    from twowheel_mj.calibration import CalibrationReport
+    from twowheel_mj.control.calibration import CalibrationReport
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -37,9 +37,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from twowheel_mj.calibration import calibrate
-    from twowheel_mj.inputs import finite_number
-    from twowheel_mj.vehicle import Vehicle
+    from twowheel_mj.control.calibration import calibrate
+    from twowheel_mj.physics.vehicle import Vehicle
+    from twowheel_mj.utils.inputs import finite_number
 
     params = dataclasses.replace(
         vehicle_params(args),

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from twowheel_mj import kinematics
-from twowheel_mj.motion import DEFAULT_TOL, classified_radius, classify
-from twowheel_mj.segments import PAPER_HALF_WIDTH
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.motion import DEFAULT_TOL, classified_radius, classify
+from twowheel_mj.analytic.segments import PAPER_HALF_WIDTH
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

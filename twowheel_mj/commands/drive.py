@@ -36,11 +36,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from twowheel_mj import analysis
-    from twowheel_mj.motion import classify
-    from twowheel_mj.segments import Program, Segment
-    from twowheel_mj.sim import simulate
-    from twowheel_mj.vehicle import Vehicle
+    from twowheel_mj.analytic.motion import classify
+    from twowheel_mj.analytic.segments import Program, Segment
+    from twowheel_mj.physics import analysis
+    from twowheel_mj.physics.sim import simulate
+    from twowheel_mj.physics.vehicle import Vehicle
 
     twist = _twist_or_wheels(args)
     vehicle = Vehicle.build(vehicle_params(args))

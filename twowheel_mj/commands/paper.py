@@ -2,16 +2,16 @@
 
 Writes the figures (PNG), a video of each built-in path and ``report.md`` (physics against the
 closed form, per case and per path) into ``--out`` (default ``results/``), with a progress line
-per experiment. See `twowheel_mj.report`.
+per experiment. See `twowheel_mj.paper.report`.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from twowheel_mj import kinematics
-from twowheel_mj.motion import MotionType, classify
-from twowheel_mj.segments import PAPER_HALF_WIDTH
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.motion import MotionType, classify
+from twowheel_mj.analytic.segments import PAPER_HALF_WIDTH
 
 # One representative (V_L, V_R) per type, m/s, taken from the paper's figures where it has one.
 EXAMPLE_SPEEDS = {
@@ -57,11 +57,11 @@ def type_table(length: float = PAPER_HALF_WIDTH) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from twowheel_mj._gl import select_gl_backend
+    from twowheel_mj.render.gl import select_gl_backend
 
     select_gl_backend()  # the videos need MUJOCO_GL chosen before mujoco's first import
-    from twowheel_mj.outputs import check_output_folder
-    from twowheel_mj.report import run_paper
+    from twowheel_mj.paper.report import run_paper
+    from twowheel_mj.utils.outputs import check_output_folder
 
     check_output_folder(args.out, what="--out")  # a bad --out fails before anything runs
     print(type_table())

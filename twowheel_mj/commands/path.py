@@ -48,10 +48,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from twowheel_mj import analysis
-    from twowheel_mj.programs import plan_for
-    from twowheel_mj.sim import simulate
-    from twowheel_mj.vehicle import Vehicle
+    from twowheel_mj.analytic.programs import plan_for
+    from twowheel_mj.physics import analysis
+    from twowheel_mj.physics.sim import simulate
+    from twowheel_mj.physics.vehicle import Vehicle
 
     vehicle = Vehicle.build(vehicle_params(args))
     check_outputs(args, vehicle)
@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     if args.closed_loop is None:
         trajectory = simulate(program, vehicle=vehicle, **motion)
     else:
-        from twowheel_mj.closed_loop import simulate_closed_loop
+        from twowheel_mj.control.closed_loop import simulate_closed_loop
 
         if args.start != "rest" or args.transition != "stop":
             raise ValueError("--closed-loop runs start at rest and stop between segments")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from twowheel_mj.programs import resolve_program
+from twowheel_mj.analytic.programs import resolve_program
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -27,7 +27,7 @@ import sys
 from typing import Any
 
 from twowheel_mj.commands._common import PRESETS
-from twowheel_mj.progress import SweepProgress as ProgressBar
+from twowheel_mj.utils.progress import SweepProgress as ProgressBar
 
 _FILE_KEYS = {"grid", "duration", "ramp", "vehicle", "record_every"}
 
@@ -125,9 +125,9 @@ def load_grid_file(path: str) -> dict[str, Any]:
 
     Raises:
       ValueError: missing, not a regular file, too large, not JSON, not an object, unknown keys,
-        or no ``grid`` object (see `twowheel_mj.inputs.read_json_file`).
+        or no ``grid`` object (see `twowheel_mj.utils.inputs.read_json_file`).
     """
-    from twowheel_mj.inputs import read_json_file
+    from twowheel_mj.utils.inputs import read_json_file
 
     data = read_json_file(path, what="grid file")
     if not isinstance(data, dict):
@@ -165,8 +165,8 @@ def run(args: argparse.Namespace) -> int:
     if args.resume and args.output is None:
         raise ValueError("--resume needs -o FILE (the output to resume)")
 
-    from twowheel_mj import sweep
-    from twowheel_mj.vehicle import VehicleParams
+    from twowheel_mj.physics.vehicle import VehicleParams
+    from twowheel_mj.study import sweep
 
     base = getattr(VehicleParams, preset)()
     cases = sweep.expand_grid(grid, base=base, duration=duration, ramp=ramp)

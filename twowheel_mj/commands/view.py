@@ -1,7 +1,7 @@
 """``twowheel-mj view``: run a program live in MuJoCo's interactive viewer, in real time.
 
 The program's motion profile is sampled once per control period (at the period's middle) and
-held for that period by the step API (`twowheel_mj.stepper.Stepper`), the way a user's own
+held for that period by the step API (`twowheel_mj.control.stepper.Stepper`), the way a user's own
 controller would drive it; the viewer shows the physics as it runs, with P's trail. Needs a
 display: without one it ends with one line and exit status 2 (use ``twowheel-mj path PROGRAM
 --video FILE`` to film it offscreen instead).
@@ -67,12 +67,12 @@ def drive(stepper, profile, *, stop: Callable[[], bool] = lambda: False) -> Iter
 
 
 def run(args: argparse.Namespace) -> int:
-    from twowheel_mj.inputs import finite_number
-    from twowheel_mj.profiles import profile_program
-    from twowheel_mj.programs import plan_for
-    from twowheel_mj.sim import check_program
-    from twowheel_mj.stepper import Stepper
-    from twowheel_mj.vehicle import Vehicle
+    from twowheel_mj.analytic.profiles import profile_program
+    from twowheel_mj.analytic.programs import plan_for
+    from twowheel_mj.control.stepper import Stepper
+    from twowheel_mj.physics.sim import check_program
+    from twowheel_mj.physics.vehicle import Vehicle
+    from twowheel_mj.utils.inputs import finite_number
 
     speed = finite_number("--speed", args.speed, "x real time", minimum=0.0, strict=True)
     vehicle = Vehicle.build(vehicle_params(args))

@@ -1,0 +1,390 @@
+"""Motion profiles: the wheel-speed commands a program is driven with, and their exact kinematics.
+
+A step command into torque-limited servos saturates both wheels: they accelerate equally, the
+vehicle runs straight until the slower wheel reaches its speed, and the circle is shifted. If
+instead both wheel speeds follow one scale, V(t) = s(t) (V_L, V_R), the ratio V_L / V_R, hence
+R, never changes: the path is the paper's circle from the first centimetre, only traversed
+later. Eqs. (5)-(7) stay exact with t replaced by the command time
+
+    tau(t) = integral_0^t s(u) du          (tau = t^2 / (2 T_r) during a linear ramp of T_r)
+
+and with an acceleration limit below what the torque limit and friction allow, the servos never
+saturate and the physics follows that kinematics.
+
+A `CommandProfile` is the command as a piecewise-linear function of time: knots (t_i, V_L, V_R),
+linear in between (equal knot times make a jump). Profiles:
+
+- ``"ramp"``: every wheel contact point accelerates at most ``max_accel`` (m/s^2).
+- ``"step"``: each segment's speeds from its first physics step (the servo's torque limit sets
+  the start): the paper's idealisation, kept for comparison.
+
+Transitions between segments (ramp profile):
+
+- ``"stop"``: each segment ramps up from rest and down to rest, ratio-preserving; its command
+  time sums to its planned duration, so its distance and angle, hence every waypoint, are
+  exactly as planned. A segment shorter than its ramp gets a triangle with a lower peak.
+- ``"blend"``: wheel speeds move linearly from one segment's to the next's over
+  max |Delta V| / max_accel, centred on the planned boundary; no halt. Each wheel's integral is
+  kept, so a straight keeps its length and a turn its angle, but the path cuts corners.
+
+Starts: ``"rest"`` ramps the first segment up from rest; ``"at-speed"`` starts the vehicle in the
+first segment's steady motion (`twowheel_mj.physics.stepping.SingleEngine.set_motion`), with no ramp-up.
+Ends: ``"rest"`` ramps the last segment down to rest; ``"at-speed"`` ends the run while it still
+holds its speeds (a single drive, as the paper's simulations), so nothing brakes.
+
+ROS 2 ``diff_drive_controller`` bounds the twist instead: ``linear.x.max_acceleration`` (m/s^2
+of V_P) and ``angular.z.max_acceleration`` (rad/s^2 of omega). Our per-wheel limit A bounds
+both: a wheel's acceleration is a_P -+ alpha L, so setting ``linear.x.max_acceleration = A`` and
+``angular.z.max_acceleration = A / L`` admits every ramp of ours (a ratio-preserving ramp
+reaches at most A at the faster wheel), while ROS' bounds alone allow a wheel up to 2 A.
+The jerk limits (``max_jerk``) have no counterpart here: ramps are linear.
+
+The physics is compared with the kinematics of the command actually sent: the per-step
+staircase `schedule` returns, composed exactly by `twowheel_mj.analytic.kinematics.integrate_pieces`.
+`CommandProfile.pose` is the continuous form (closed form in tau for ratio-preserving pieces,
+Gauss-Legendre quadrature for blends); the two agree to O(dt^2) at every step boundary. A run
+that ends at speed ends on the last whole step: its last sample trails `pose(duration)` by up
+to half a step of motion (V dt / 2).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.segments import Program
+from twowheel_mj.utils.inputs import choice, finite_number
+
+__all__ = [
+    "PROFILES",
+    "STARTS",
+    "TRANSITIONS",
+    "CommandProfile",
+    "profile_program",
+]
+
+PROFILES = ("ramp", "step")
+TRANSITIONS = ("stop", "blend")
+STARTS = ("rest", "at-speed")
+
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(16)
+"""16-point Gauss-Legendre rule: exact for polynomials of degree 31; a blend's heading is a
+quadratic in t, so cos/sin of it over one sub-interval are resolved to round-off."""
+
+_QUADRATURE_SPLITS = 64
+"""Sub-intervals per blend piece for the quadrature (keeps each one's turn far below 1 rad)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CommandProfile:
+    """Wheel-speed commands as a piecewise-linear function of time, for one program.
+
+    Attributes:
+      times: knot times (s), shape (M,), non-decreasing; equal neighbours make a jump.
+      speeds: (V_L, V_R) at the knots (m/s), shape (M, 2).
+      segment: program segment of each interval [times[i], times[i + 1]), shape (M - 1,).
+      segment_ends: time each segment's command ends (s), shape (n_segments,).
+      half_width: L the program was planned for (m).
+      pose0: initial pose of P (x m, y m, theta rad).
+      profile, transition, start: how it was made (see the module docstring).
+      max_accel: the wheel acceleration limit (m/s^2); inf for ``"step"``.
+    """
+
+    times: np.ndarray
+    speeds: np.ndarray
+    segment: np.ndarray
+    segment_ends: np.ndarray
+    half_width: float
+    pose0: tuple[float, float, float]
+    profile: str
+    transition: str
+    start: str
+    max_accel: float
+
+    @property
+    def duration(self) -> float:
+        """When the last command ends (s)."""
+        return float(self.times[-1])
+
+    @property
+    def initial_speeds(self) -> tuple[float, float]:
+        """(V_L, V_R) the vehicle moves at when the run starts (m/s): zero from rest, the first
+        segment's at speed (the step profile's first command is a jump from rest)."""
+        if self.start == "rest":
+            return 0.0, 0.0
+        return float(self.speeds[0, 0]), float(self.speeds[0, 1])
+
+    def speeds_at(self, t: np.ndarray) -> np.ndarray:
+        """Commanded (V_L, V_R) (m/s) at times t (s), shape t.shape + (2,); right-continuous
+        at a jump."""
+        t = np.asarray(t, dtype=float)
+        index = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        t0, t1 = self.times[index], self.times[index + 1]
+        width = t1 - t0
+        frac = np.where(width > 0, (t - t0) / np.where(width > 0, width, 1.0), 1.0)
+        frac = np.clip(frac, 0.0, 1.0)[..., None]
+        return self.speeds[index] + frac * (self.speeds[index + 1] - self.speeds[index])
+
+    def slope_at(self, t: np.ndarray) -> np.ndarray:
+        """Rate of change of the commanded (V_L, V_R) (m/s^2) at times t (s), shape
+        t.shape + (2,); right-continuous at a knot (0 across a jump's zero-width interval)."""
+        t = np.asarray(t, dtype=float)
+        index = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        width = (self.times[index + 1] - self.times[index])[..., None]
+        rise = self.speeds[index + 1] - self.speeds[index]
+        return np.where(width > 0, rise / np.where(width > 0, width, 1.0), 0.0)
+
+    def segment_at(self, t: np.ndarray) -> np.ndarray:
+        """The program segment each time t (s) falls in (a knot belongs to the interval after
+        it), shape t.shape, int."""
+        interval = np.searchsorted(self.times, np.asarray(t, dtype=float), side="right") - 1
+        return self.segment[np.clip(interval, 0, len(self.segment) - 1)]
+
+    def schedule(self, timestep: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The per-physics-step staircase: (starts (K + 1,), speeds (K, 2) m/s, segment (K,)).
+
+        Step n (time [n dt, (n + 1) dt)) gets the command at its midpoint: for a linear ramp
+        that holds the step's exact mean, so the staircase's command time equals tau at every
+        step boundary. Runs of equal commands within a segment are one piece.
+        """
+        steps = int(round(self.duration / timestep))
+        mid = (np.arange(steps) + 0.5) * timestep
+        speeds = self.speeds_at(mid)
+        segment = self.segment_at(mid)
+        if steps == 0:  # no physics step: one empty piece, so the run is its settled sample
+            return np.zeros(2, dtype=np.int64), self.speeds[:1].copy(), self.segment[:1].copy()
+        change = np.any(speeds[1:] != speeds[:-1], axis=1) | (segment[1:] != segment[:-1])
+        first = np.concatenate([[0], np.flatnonzero(change) + 1])
+        starts = np.append(first, steps).astype(np.int64)
+        return starts, speeds[first], segment[first]
+
+    def pose(self, t: np.ndarray) -> np.ndarray:
+        """Kinematics of this (continuous) command at times t (s), shape t.shape + (3,).
+
+        Ratio-preserving pieces use eqs. (5)-(7) with the command time tau (closed form);
+        others (blends) integrate eqs. (5)-(7) by Gauss-Legendre quadrature.
+        """
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        knots = self._knot_poses()
+        index = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        flat_t, flat_i = t.ravel(), index.ravel()
+        out = np.array([self._advance(knots[i], i, ti - self.times[i])
+                        for ti, i in zip(flat_t, flat_i, strict=True)])  # fmt: skip
+        return out.reshape(t.shape + (3,))
+
+    def _knot_poses(self) -> np.ndarray:
+        poses = [np.asarray(self.pose0, dtype=float)]
+        for i in range(len(self.times) - 1):
+            poses.append(self._advance(poses[-1], i, self.times[i + 1] - self.times[i]))
+        return np.stack(poses)
+
+    def _advance(self, pose: np.ndarray, i: int, dt: float) -> np.ndarray:
+        """Pose after ``dt`` s into interval ``i`` from ``pose`` at its start."""
+        width = self.times[i + 1] - self.times[i]
+        if width <= 0.0 or dt <= 0.0:
+            return pose
+        a, b = self.speeds[i], self.speeds[i + 1]
+        direction, s0, s1 = _common_direction(a, b)
+        if direction is not None:
+            tau = s0 * dt + (s1 - s0) * dt * dt / (2.0 * width)
+            return kinematics.pose_at(pose, direction[0], direction[1], self.half_width, tau)
+        return _quadrature(pose, a, b, width, dt, self.half_width)
+
+
+def _common_direction(a: np.ndarray, b: np.ndarray):
+    """(direction, s_a, s_b) with a = s_a d and b = s_b d when a and b are parallel (a ramp of
+    one ratio), else (None, 0, 0)."""
+    ref = b if np.any(b) else a
+    if not np.any(ref):
+        return ref, 0.0, 0.0
+    scale = float(np.max(np.abs(ref)))
+    d = ref / scale
+    k = int(np.argmax(np.abs(d)))
+    s_a, s_b = a[k] / d[k], b[k] / d[k]
+    if np.allclose(a, s_a * d, rtol=0, atol=1e-12 * scale) and np.allclose(
+        b, s_b * d, rtol=0, atol=1e-12 * scale
+    ):
+        return d, float(s_a), float(s_b)
+    return None, 0.0, 0.0
+
+
+def _quadrature(pose, a, b, width: float, dt: float, half_width: float) -> np.ndarray:
+    """Eqs. (5)-(7) integrated over [0, dt] with speeds linear from a (at 0) to b (at width)."""
+    slope = (b - a) / width
+    x0, y0, theta0 = (float(v) for v in pose)
+    w0 = (a[1] - a[0]) / (2.0 * half_width)
+    w1 = (slope[1] - slope[0]) / (2.0 * half_width)
+
+    def heading(u):
+        return theta0 + w0 * u + 0.5 * w1 * u * u
+
+    edges = np.linspace(0.0, dt, _QUADRATURE_SPLITS + 1)
+    lo, hi = edges[:-1, None], edges[1:, None]
+    u = 0.5 * (hi - lo) * _GAUSS_NODES + 0.5 * (hi + lo)
+    w = 0.5 * (hi - lo) * _GAUSS_WEIGHTS
+    v = 0.5 * (a[0] + a[1]) + 0.5 * (slope[0] + slope[1]) * u
+    th = heading(u)
+    return np.array([x0 + np.sum(w * v * np.cos(th)), y0 + np.sum(w * v * np.sin(th)),
+                     heading(dt)])  # fmt: skip
+
+
+def profile_program(
+    program: Program,
+    *,
+    profile: str = "ramp",
+    transition: str = "stop",
+    start: str = "rest",
+    end: str = "rest",
+    max_accel: float | None = None,
+) -> CommandProfile:
+    """The commands that drive ``program``: its segments under a motion profile.
+
+    Args:
+      program: the plan (segments, L, pose0).
+      profile: ``"ramp"`` (acceleration-limited) or ``"step"`` (the paper's jumps).
+      transition: ``"stop"`` or ``"blend"`` between segments (ramp profile; see the module
+        docstring).
+      start: ``"rest"`` or ``"at-speed"`` (the vehicle starts in segment 0's steady motion).
+      end: ``"rest"`` (ramp down to rest) or ``"at-speed"`` (the last segment's speeds hold to
+        its end, as the paper's single-segment runs: no braking).
+      max_accel: most acceleration of either wheel's contact point (m/s^2, > 0); needed for
+        the ramp profile.
+
+    Raises:
+      ValueError: an unknown option, a missing or bad ``max_accel``, or a segment too short for
+        the transition asked (named, with what to change).
+    """
+    choice("profile", profile, PROFILES)
+    choice("transition", transition, TRANSITIONS)
+    choice("start", start, STARTS)
+    choice("end", end, STARTS)
+    if not isinstance(program, Program):
+        raise ValueError(f"program must be a Program, got {type(program).__name__}")
+    speeds = np.array([(s.v_left, s.v_right) for s in program.segments], dtype=float)
+    durations = np.array([s.duration for s in program.segments], dtype=float)
+    if profile == "step":
+        accel = math.inf
+        times, knots, labels, ends = _step_knots(speeds, durations)
+    else:
+        if max_accel is None:
+            raise ValueError("the ramp profile needs max_accel (m/s^2)")
+        accel = finite_number("max_accel", max_accel, "m/s^2", minimum=0.0, strict=True)
+        build = _stop_knots if transition == "stop" else _blend_knots
+        times, knots, labels, ends = build(
+            speeds, durations, accel, at_speed=start == "at-speed", keep_going=end == "at-speed"
+        )
+    return CommandProfile(
+        times=np.asarray(times, dtype=float),
+        speeds=np.asarray(knots, dtype=float).reshape(-1, 2),
+        segment=np.asarray(labels, dtype=np.int64),
+        segment_ends=np.asarray(ends, dtype=float),
+        half_width=program.half_width,
+        pose0=program.pose0,
+        profile=profile,
+        transition=transition,
+        start=start,
+        max_accel=accel,
+    )
+
+
+def _step_knots(speeds: np.ndarray, durations: np.ndarray):
+    times, knots, labels = [0.0], [speeds[0]], []
+    t = 0.0
+    for k, (v, d) in enumerate(zip(speeds, durations, strict=True)):
+        if k:
+            times.append(t)  # a jump: two knots at one time
+            knots.append(v)
+            labels.append(k)
+        t += d
+        times.append(t)
+        knots.append(v)
+        labels.append(k)
+    return times, knots, labels, np.cumsum(durations)
+
+
+def _stop_knots(
+    speeds: np.ndarray, durations: np.ndarray, accel: float, *, at_speed: bool, keep_going: bool
+):
+    """Each segment: ramp up, hold, ramp down; command time = planned duration. With
+    ``at_speed`` segment 0 starts at speed, with ``keep_going`` the last one ends at speed."""
+    zero = np.zeros(2)
+    times, knots, labels, ends = [0.0], [speeds[0] if at_speed else zero], [], []
+    t = 0.0
+    last = len(speeds) - 1
+    for k, (v, d) in enumerate(zip(speeds, durations, strict=True)):
+        top = float(np.max(np.abs(v)))
+        ramp = top / accel
+        up = not (k == 0 and at_speed)  # ramp up from rest at the start
+        down = not (k == last and keep_going)  # ramp down to rest at the end
+        if top == 0.0 or d == 0.0:  # a halt (or an empty segment): hold still
+            points = [(t + d, v if not down else zero)]
+        elif not up and not down:  # tau = d
+            points = [(t + d, v)]
+        elif not up:  # from speed: tau = (d - ramp/2) + ramp/2
+            if d < ramp / 2:
+                raise ValueError(
+                    f"segments[0] lasts {d:.4g} s, too short to stop from speed at max_accel "
+                    f"{accel:g} m/s^2 (needs {ramp / 2:.4g} s): raise max_accel or start at rest"
+                )
+            points = [(t + d - ramp / 2, v), (t + d + ramp / 2, zero)]
+        elif not down:  # to speed: tau = ramp/2 + (d - ramp/2), or a ramp of peak p: p^2 ramp/2
+            if d >= ramp / 2:
+                points = [(t + ramp, v), (t + d + ramp / 2, v)]
+            else:
+                peak = math.sqrt(2 * d / ramp)
+                points = [(t + peak * ramp, peak * v)]
+        elif d >= ramp:  # trapezoid: tau = ramp/2 + (d - ramp) + ramp/2 = d
+            points = [(t + ramp, v), (t + d, v), (t + d + ramp, zero)]
+        else:  # triangle with peak p: tau = p^2 ramp = d
+            peak = math.sqrt(d / ramp)
+            points = [(t + peak * ramp, peak * v), (t + 2 * peak * ramp, zero)]
+        for time, value in points:
+            times.append(time)
+            knots.append(value)
+            labels.append(k)
+        t = times[-1]
+        ends.append(t)
+    return times, knots, labels, ends
+
+
+def _blend_knots(
+    speeds: np.ndarray, durations: np.ndarray, accel: float, *, at_speed: bool, keep_going: bool
+):
+    """Linear blends of width max|dV| / accel centred on the planned boundaries."""
+    n = len(speeds)
+    zero = np.zeros(2)
+    before = [speeds[0] if at_speed else zero, *speeds]  # speeds before each boundary
+    after = [*speeds, speeds[-1] if keep_going else zero]
+    widths = [float(np.max(np.abs(b - a))) / accel for a, b in zip(before, after, strict=True)]
+    shift = widths[0] / 2  # the first ramp starts at t = 0
+    bounds = shift + np.concatenate([[0.0], np.cumsum(durations)])
+    for k in range(n):
+        room = durations[k] - (widths[k] + widths[k + 1]) / 2
+        if room < -1e-12:
+            raise ValueError(
+                f"segments[{k}] lasts {durations[k]:.4g} s, shorter than its blends "
+                f"({(widths[k] + widths[k + 1]) / 2:.4g} s at max_accel {accel:g} m/s^2): use "
+                "transition 'stop' or raise max_accel"
+            )
+    times, knots, labels = [0.0], [before[0]], []
+
+    def knot(time: float, value: np.ndarray, label: int) -> None:
+        times.append(time)
+        knots.append(value)
+        labels.append(min(max(label, 0), n - 1))  # the interval ending at this knot
+
+    for k in range(n + 1):
+        b, w = bounds[k], widths[k]
+        if w == 0.0:  # same speeds on both sides: only the segment label changes here
+            if 0 < k:
+                knot(b, before[k], k - 1)
+            continue
+        if b - w / 2 > times[-1]:
+            knot(b - w / 2, before[k], k - 1)  # hold the previous segment's speeds
+        knot(b, (before[k] + after[k]) / 2, k - 1)  # the blend, split at the planned boundary
+        knot(b + w / 2, after[k], k)
+    ends = [*bounds[1:-1], times[-1]]
+    return times, knots, labels, ends

@@ -1,0 +1,329 @@
+"""Step the vehicle yourself: reset to a pose, command wheel speeds or a twist, read the state.
+
+`Stepper` is the library's control API, for a user's own controller (a path tracker, an RL
+policy through `twowheel_mj.control.env`, a ``cmd_vel`` loop) and for the viewer. It drives the same
+stepping core as `twowheel_mj.physics.sim.simulate` (`twowheel_mj.physics.stepping.Loop` on a `SingleEngine`):
+the same settling, servo model (load feedforward included), recording and fault checks, so a
+command sequence held for a `Program`'s segment durations gives that program's step-profile
+trajectory bit for bit.
+
+Commands are held for one control period (an integer number of physics steps) and jump between
+periods, as a motor controller's setpoints do; the servos' torque limit shapes each jump. Units:
+wheel speeds are the paper's V_L, V_R, linear speeds of the wheel contacts (m/s); a twist is
+(v m/s of P along its heading, omega rad/s CCW), V_L,R = v -+ omega L (eqs. 5-7 inverted).
+
+Example::
+
+    stepper = Stepper(VehicleParams.indoor(), control_period=0.02)
+    obs = stepper.reset()
+    for _ in range(100):
+        obs = stepper.step_twist(0.1, 0.5)   # R = 0.2 m, CCW
+    trajectory = stepper.trajectory()         # with the commands' kinematics as reference
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.physics.sim import check_record_every
+from twowheel_mj.physics.stepping import (
+    MAX_WHEEL_LIFT,
+    Loop,
+    SimulationError,
+    SingleEngine,
+    build_trajectory,
+)
+from twowheel_mj.physics.trajectory import Trajectory
+from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.utils.inputs import choice, finite_number, integer
+
+__all__ = ["Observation", "Stepper"]
+
+
+class Observation(NamedTuple):
+    """The vehicle's state after a control period (sensors read one physics step late, as in
+    every runner: see `twowheel_mj.physics.stepping`).
+
+    Attributes:
+      time: the state's time (s) since the reset.
+      pose: (x m, y m, theta rad) of P; theta continuous since the reset (not wrapped).
+      twist: (v m/s forward along the heading, omega rad/s yaw rate) of P.
+      wheel_angle: encoder angles (left, right) (rad).
+      wheel_speed: wheel spin rates (left, right) (rad/s).
+      normal_force: contact normal forces (left wheel, right wheel, caster) (N).
+      lift: wheel centres' rise above their resting height (left, right) (m).
+      command: the wheel speeds in force over the period (V_L, V_R) (m/s).
+    """
+
+    time: float
+    pose: np.ndarray
+    twist: np.ndarray
+    wheel_angle: np.ndarray
+    wheel_speed: np.ndarray
+    normal_force: np.ndarray
+    lift: np.ndarray
+    command: np.ndarray
+
+
+class Stepper:
+    """One vehicle, stepped a control period at a time.
+
+    Args:
+      params: vehicle parameters (default the paper's); give this or ``vehicle``.
+      vehicle: a prebuilt `Vehicle` (skips compiling).
+      control_period: how long each command is held (s); a whole number of physics steps.
+      record_every: sample period of `trajectory` (physics steps); default one control period.
+      max_wheel_lift: the lift fault threshold (m), as in `twowheel_mj.physics.sim.simulate`; None
+        records lift without faulting.
+      record: False keeps only the latest sample (a long ``cmd_vel`` loop: memory stays flat);
+        `trajectory` is then unavailable.
+      hold: ``"step"`` (default): each command from the period's first physics step, as a
+        setpoint jumps; ``"ramp"``: the command moves linearly from the last one to the new
+        one over the period (a step at a time, with its rate in the servo's feedforward), so
+        the wheels never see a jump: a period's lag for no slip from the jumps.
+
+    Raises:
+      ValueError: a control period that is not a positive whole number of timesteps, or (as
+        ``record_every``) so long that the fastest spin turns pi in it.
+    """
+
+    def __init__(
+        self,
+        params: VehicleParams | None = None,
+        *,
+        vehicle: Vehicle | None = None,
+        control_period: float = 0.02,
+        record_every: int | None = None,
+        max_wheel_lift: float | None = MAX_WHEEL_LIFT,
+        record: bool = True,
+        hold: str = "step",
+    ):
+        if vehicle is None:
+            vehicle = Vehicle.build(params)
+        elif params is not None:
+            raise ValueError("give params or vehicle, not both")
+        self.vehicle = vehicle
+        timestep = float(vehicle.model.opt.timestep)
+        period = finite_number("control_period", control_period, "s", minimum=0.0, strict=True)
+        steps = round(period / timestep)
+        if steps < 1 or not math.isclose(steps * timestep, period, rel_tol=1e-9):
+            raise ValueError(
+                f"control_period must be a whole number of {timestep:g} s timesteps, got "
+                f"{control_period!r} s"
+            )
+        self.control_steps = steps
+        self.control_period = steps * timestep
+        self.record_every = steps if record_every is None else check_record_every(record_every)
+        self.max_wheel_lift = max_wheel_lift
+        geometry = vehicle.geometry
+        self.half_width = geometry.half_width
+        self.wheel_radius = geometry.wheel_radius
+        self.max_wheel_speed = geometry.max_wheel_speed * geometry.wheel_radius  # m/s
+        # The heading is unwrapped between observations (and samples): neither may be long
+        # enough for the fastest spin, omega = V_max / L, to turn half a revolution.
+        longest = math.pi * self.half_width / self.max_wheel_speed
+        for name, steps_apart in (("control_period", steps), ("record_every", self.record_every)):
+            if steps_apart * timestep >= longest:
+                raise ValueError(
+                    f"{name} spans {steps_apart * timestep:g} s: the fastest spin of this vehicle "
+                    f"({self.max_wheel_speed / self.half_width:.3g} rad/s) would turn pi in it "
+                    f"and the heading could not be followed; use less than {longest:.3g} s"
+                )
+        self.record = record
+        self.hold = choice("hold", hold, ("step", "ramp"))
+        s = vehicle.sensor_slices()
+        # One gather per observation (sensordata indices): x y, quaternion w x y z, linear
+        # velocity x y, yaw rate, wheel angles, wheel speeds, normal forces L R caster, wheel
+        # centre heights L R.
+        self._gather = np.array(
+            [s["axle_pos"].start, s["axle_pos"].start + 1, *range(s["axle_quat"].start,
+             s["axle_quat"].stop), s["axle_linvel"].start, s["axle_linvel"].start + 1,
+             s["axle_angvel"].start + 2, s["left_wheel_angle"].start,
+             s["right_wheel_angle"].start, s["left_wheel_speed"].start,
+             s["right_wheel_speed"].start, s["left_wheel_touch"].start,
+             s["right_wheel_touch"].start, s["caster_touch"].start,
+             s["left_wheel_pos"].start + 2, s["right_wheel_pos"].start + 2]
+        )  # fmt: skip
+        self._engine: SingleEngine | None = None
+        self._loop: Loop | None = None
+        self.fault: SimulationError | None = None
+        self._pose0 = (0.0, 0.0, 0.0)
+        self._heading = 0.0
+        self._command = (0.0, 0.0)
+        self._segment = 0
+
+    # Reset ---------------------------------------------------------------------------------
+
+    def reset(
+        self,
+        pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        *,
+        speeds: tuple[float, float] = (0.0, 0.0),
+    ) -> Observation:
+        """Place P at ``pose`` (x m, y m, theta rad), settle at rest, and optionally put the
+        vehicle in the steady motion of wheel speeds ``speeds`` (V_L, V_R) (m/s), held until the
+        first step. Clears the recording and the fault.
+
+        Raises:
+          ValueError: a pose or speeds that are not finite numbers, speeds beyond the servos.
+          SimulationError: MuJoCo warned while settling.
+        """
+        pose = _pair_or_triple("pose", pose, 3, "(m, m, rad)")
+        pair = _pair_or_triple("speeds", speeds, 2, "(V_L, V_R) m/s")
+        v_left, v_right = self._checked_speeds(*pair, "speeds")
+        engine = SingleEngine(self.vehicle, max_wheel_lift=self.max_wheel_lift)
+        engine.settle(pose)
+        if v_left or v_right:
+            engine.set_motion(v_left, v_right)
+        self._engine = engine
+        # The first command is the first step's: the motion set here is the state, not a command.
+        self._loop = Loop(engine, record_every=self.record_every)
+        self._command = (v_left, v_right)
+        self._pose0 = pose
+        self._heading = pose[2]
+        self._segment = 0
+        self.fault = None
+        return self.observation()
+
+    # Step ----------------------------------------------------------------------------------
+
+    def step(self, v_left: float, v_right: float, *, segment: int | None = None) -> Observation:
+        """Hold wheel speeds (V_L, V_R) (m/s) for one control period.
+
+        Args:
+          v_left, v_right: the commands (m/s), within +-``max_wheel_speed``.
+          segment: label the period with a segment index (for `trajectory`); default the last.
+
+        Returns:
+          The observation at the period's end. A fault (lift, flip, MuJoCo warning) ends the
+          episode: ``fault`` holds the `SimulationError` and further steps raise.
+
+        Raises:
+          ValueError: a command that is not a finite number or beyond the servo range (named),
+            stepping before `reset` or after a fault.
+        """
+        loop = self._ready()
+        command = self._checked_speeds(v_left, v_right, "wheel speed command")
+        if segment is not None:
+            self._segment = integer("segment", segment, minimum=0)
+        previous, self._command = self._command, command
+        try:
+            if self.hold == "step":
+                loop.send(np.array(command) / self.wheel_radius, None, self._segment)
+                loop.advance(self.control_steps)
+            else:  # a straight line from the last setpoint to this one over the period
+                start = np.array(previous) / self.wheel_radius
+                change = np.array(command) / self.wheel_radius - start
+                n = self.control_steps
+                accel = change / (n * loop.dt)  # rad/s^2, for the servo's feedforward
+                for i in range(1, n + 1):
+                    loop.send(start + change * (i / n), accel, self._segment)
+                    loop.advance(1)
+            if loop.step % self.record_every:
+                loop.sample()  # a period end is always a sample
+            loop.check()
+        except SimulationError as error:
+            self.fault = error
+        if not self.record:
+            loop.forget()
+        return self.observation()
+
+    def step_twist(self, v: float, omega: float, *, segment: int | None = None) -> Observation:
+        """Hold the body twist (v m/s, omega rad/s) for one control period: V_L,R = v -+ omega L.
+
+        Raises:
+          ValueError: as `step`, naming v or omega when not finite.
+        """
+        v_left, v_right = kinematics.from_twist(v, omega, self.half_width)  # checks v, omega
+        return self.step(v_left, v_right, segment=segment)
+
+    # Read ----------------------------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        """Time of the state the last observation holds (s)."""
+        loop = self._require_reset()
+        return max(loop.step - 1, 0) * loop.dt
+
+    @property
+    def data(self):
+        """The ``mujoco.MjData`` being stepped (to render or inspect; do not step it yourself)."""
+        self._require_reset()
+        return self._engine.data
+
+    @property
+    def steps(self) -> int:
+        """Physics steps run since the reset."""
+        return self._require_reset().step
+
+    def observation(self) -> Observation:
+        """The state now (see `Observation`)."""
+        self._require_reset()
+        values = self._engine.sensordata[self._gather]
+        x, y, w, qx, qy, qz, vx, vy, rate = values[:9].tolist()
+        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))  # `yaw_of`
+        # Continuous heading: the branch nearest the previous observation's (a period turns
+        # less than pi, checked at construction).
+        heading = yaw + 2.0 * math.pi * round((self._heading - yaw) / (2.0 * math.pi))
+        self._heading = heading
+        speed = vx * math.cos(heading) + vy * math.sin(heading)
+        return Observation(
+            time=self.time,
+            pose=np.array([x, y, heading]),
+            twist=np.array([speed, rate]),
+            wheel_angle=values[9:11],
+            wheel_speed=values[11:13],
+            normal_force=values[13:16],
+            lift=values[16:18] - self._engine._faults.rest_height,
+            command=np.array(self._command),
+        )
+
+    def trajectory(self) -> Trajectory:
+        """Everything recorded since the reset, with ``reference`` = the kinematics of the
+        commands sent (eqs. 5-7 composed exactly), as `twowheel_mj.physics.sim.simulate` gives."""
+        loop = self._require_reset()
+        if not self.record:
+            raise ValueError("this stepper was made with record=False: it keeps no trajectory")
+        if not loop.change_ctrl:
+            raise ValueError("nothing was stepped since the reset: step before asking for it")
+        return build_trajectory(self.vehicle, loop.recording(), self._pose0)
+
+    # Helpers -------------------------------------------------------------------------------
+
+    def _require_reset(self) -> Loop:
+        if self._loop is None:
+            raise ValueError("call reset() before stepping or reading the stepper")
+        return self._loop
+
+    def _ready(self) -> Loop:
+        loop = self._require_reset()
+        if self.fault is not None:
+            raise ValueError(f"the episode ended on a fault ({self.fault}); call reset()")
+        return loop
+
+    def _checked_speeds(self, v_left, v_right, name: str) -> tuple[float, float]:
+        """(V_L, V_R) as floats within the servo range, else ValueError naming ``name``."""
+        limit = self.max_wheel_speed
+        values = []
+        for side, value in (("V_L", v_left), ("V_R", v_right)):
+            if type(value) is not float or not math.isfinite(value):  # the fast path: floats
+                value = finite_number(f"{name} {side}", value, "m/s")
+            values.append(value)
+            if abs(value) > limit * (1 + 1e-12):
+                raise ValueError(
+                    f"{name} {side} = {value:g} m/s is beyond the wheel servo range +-{limit:.4g} "
+                    f"m/s of this vehicle"
+                )
+        return values[0], values[1]
+
+
+def _pair_or_triple(name: str, value, size: int, unit: str) -> tuple[float, ...]:
+    """``value`` as ``size`` finite floats, else ValueError naming ``name``."""
+    array = np.asarray(value, dtype=object)
+    if array.shape != (size,):
+        raise ValueError(f"{name} must be {size} numbers {unit}, got {value!r}")
+    return tuple(finite_number(f"{name}[{i}]", v) for i, v in enumerate(array))

@@ -1,0 +1,208 @@
+"""Sweep chunks on a Dask cluster: where `twowheel_mj.study.sweep.run_sweep` sends them with ``cluster=``.
+
+A cluster is named as ``"local:N"`` (a `distributed.LocalCluster` of N single-threaded worker
+processes on this machine, made and closed here), ``"tcp://HOST:PORT"`` (a running scheduler,
+e.g. one that ``dask-jobqueue`` started on a SLURM cluster, docs/cluster.md) or a
+`distributed.Client` the caller made (used as it is, left open).
+
+`run_chunks` keeps a bounded number of chunks in flight, twice the cluster's worker threads at
+the time (so the scheduler never holds the whole sweep, and its memory stays flat), and hands
+each chunk's result to the caller as soon as it arrives. A worker that dies mid-chunk costs
+nothing: the scheduler reruns its chunk elsewhere (``distributed.scheduler.allowed-failures``,
+3 by default, before it gives up with ``KilledWorker``). A chunk that raises is not retried
+(``retries=0``: a Python error in a chunk is the same on every worker) and is reported once.
+
+Dask is optional: ``pip install 'twowheel-mj[cluster]'``; nothing here imports it until a
+cluster is asked for.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import queue
+import re
+import time
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
+
+__all__ = ["CLUSTER_CHUNK", "ChunkFailure", "connect", "parse_cluster", "require_distributed",
+           "run_chunks"]  # fmt: skip
+
+CLUSTER_CHUNK = 32
+"""Cases per chunk on a cluster. On 2 single-threaded workers, 256 runs of 10 s ran equally fast
+(26.7-28.5 runs/s) in chunks of 8 to 128 and at 21 runs/s in chunks of 4: each chunk pays a task,
+its cases sent, its rows back, its models compiled and its batch settled (~0.1 s measured). 32
+keeps that cost small, a chunk's work at seconds (32 runs of 10 s: 1.5-3.5 s of one core) and
+its recordings at ~6 MB, and leaves several chunks per worker for the tail
+(docs/cluster.md, benchmarks/cluster_speed.py)."""
+
+_ADDRESS = re.compile(r"^(tcp|tls)://[^\s/:]+:\d{1,5}$")
+_LOCAL = re.compile(r"^local:(\d+)$")
+
+CONNECT_TIMEOUT = 30.0
+"""Seconds to wait for a scheduler address to answer (s)."""
+
+MAX_LOCAL_WORKERS = 256
+"""Most worker processes ``local:N`` starts (a typo such as ``local:4000`` would fork-bomb)."""
+
+
+class ChunkFailure(RuntimeError):
+    """A chunk that failed on the cluster: its index, its error text, its number of cases."""
+
+    def __init__(self, index: int, error: str):
+        super().__init__(error)
+        self.index = index
+        self.error = error
+
+
+def parse_cluster(cluster: Any) -> tuple[str, Any]:
+    """``("local", N)``, ``("address", "tcp://HOST:PORT")`` or ``("client", client)``.
+
+    Raises:
+      ValueError: anything else (the message shows the accepted forms).
+    """
+    if isinstance(cluster, str):
+        text = cluster.strip()
+        local = _LOCAL.match(text)
+        if local:
+            count = int(local.group(1))
+            if not 1 <= count <= MAX_LOCAL_WORKERS:
+                raise ValueError(
+                    f"cluster {cluster!r}: local:N needs 1 <= N <= {MAX_LOCAL_WORKERS} workers"
+                )
+            return "local", count
+        if _ADDRESS.match(text):
+            return "address", text
+        raise ValueError(
+            f"cluster must be 'local:N' or a scheduler address 'tcp://HOST:PORT', got {cluster!r}"
+        )
+    if hasattr(cluster, "submit") and hasattr(cluster, "nthreads"):
+        return "client", cluster
+    raise ValueError(
+        "cluster must be 'local:N', 'tcp://HOST:PORT' or a distributed.Client, "
+        f"got {type(cluster).__name__}"
+    )
+
+
+def require_distributed():
+    """The ``distributed`` module, or an ImportError that names the extra to install."""
+    try:
+        import distributed
+    except ImportError:
+        raise ImportError(
+            "a sweep on a cluster needs dask.distributed: pip install 'twowheel-mj[cluster]'"
+        ) from None
+    return distributed
+
+
+@contextlib.contextmanager
+def connect(cluster: Any) -> Iterator[Any]:
+    """A `distributed.Client` for ``cluster`` (see `parse_cluster`), closed afterwards if made
+    here (a client given by the caller is left open).
+
+    Raises:
+      ValueError: a bad cluster, or a scheduler that cannot be reached (one line, its address).
+      ImportError: dask.distributed is not installed.
+    """
+    kind, value = parse_cluster(cluster)
+    if kind == "client":
+        yield value
+        return
+    distributed = require_distributed()
+    with contextlib.ExitStack() as stack:
+        if kind == "local":
+            local = distributed.LocalCluster(
+                n_workers=value, threads_per_worker=1, processes=True, dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )  # fmt: skip
+            stack.enter_context(local)
+            client = stack.enter_context(distributed.Client(local))
+        else:
+            try:
+                client = distributed.Client(value, timeout=CONNECT_TIMEOUT)
+            except OSError as error:  # TimeoutError included
+                raise ValueError(
+                    f"cannot reach the Dask scheduler at {value}: {error or type(error).__name__}"
+                ) from None
+            stack.enter_context(client)
+        yield client
+
+
+def _threads(client: Any) -> int:
+    return sum(client.nthreads().values())
+
+
+def run_chunks(
+    client: Any,
+    function: Callable[..., Any],
+    chunks: Sequence[tuple],
+    *,
+    on_result: Callable[[int, Any], None],
+    on_failure: Callable[[ChunkFailure], None],
+    poll: float = 0.5,
+) -> None:
+    """Run ``function(*chunks[i])`` for every chunk on the cluster; a bounded number in flight.
+
+    ``on_result(i, result)`` is called in this thread as each chunk finishes (in any order),
+    ``on_failure(ChunkFailure)`` once for each chunk that raised or whose workers kept dying.
+    On KeyboardInterrupt the chunks in flight are cancelled and the interrupt goes on.
+    """
+    finished: queue.SimpleQueue = queue.SimpleQueue()
+    token = uuid.uuid4().hex[:8]
+    waiting = list(range(len(chunks)))[::-1]  # popped from the end: chunk 0 first
+    in_flight: dict[Any, int] = {}
+    asked = [-poll, 0]  # when the scheduler was last asked for the thread count, and its answer
+
+    def top_up() -> None:
+        now = time.monotonic()
+        if now - asked[0] >= poll:  # at most every poll s: each ask is a trip to the scheduler
+            asked[:] = [now, _threads(client)]
+        window = max(2 * asked[1], 2)
+        while waiting and len(in_flight) < window:
+            index = waiting.pop()
+            future = client.submit(
+                function, *chunks[index], key=f"twowheel-chunk-{token}-{index}", retries=0,
+            )  # fmt: skip
+            in_flight[future] = index
+            future.add_done_callback(finished.put)
+
+    try:
+        top_up()
+        while in_flight:
+            try:
+                future = finished.get(timeout=poll)
+            except queue.Empty:
+                top_up()  # workers may have joined (an adaptive cluster, a SLURM queue)
+                continue
+            index = in_flight.pop(future)
+            if future.status in ("lost", "pending"):  # its worker died holding the result:
+                in_flight[future] = index  # the scheduler computes it again
+                future.add_done_callback(finished.put)
+                continue
+            if future.status == "finished":
+                result = future.result()
+                future.release()
+                on_result(index, result)
+            else:
+                error = _failure_text(future)
+                future.release()
+                on_failure(ChunkFailure(index, error))
+            top_up()
+    except BaseException:
+        if in_flight:
+            with contextlib.suppress(Exception):
+                client.cancel(list(in_flight))
+        raise
+
+
+def _failure_text(future: Any) -> str:
+    if future.status == "cancelled":
+        return "cancelled (the scheduler lost it)"
+    try:
+        error = future.exception()
+    except Exception as lost:  # the future cannot even say why
+        return f"{type(lost).__name__}: {lost}"
+    text = " ".join(str(error).split())
+    return f"{type(error).__name__}: {text}" if text else type(error).__name__
