@@ -21,8 +21,9 @@ import dataclasses
 from twowheel_mj.analytic.programs import bowtie, stadium
 from twowheel_mj.control.closed_loop import simulate_closed_loop
 from twowheel_mj.physics import analysis
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 
 FRICTIONS = (1.0, 0.3)
 LEAD, GAIN = 0.2, 2.0

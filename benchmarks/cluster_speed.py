@@ -41,7 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from sweep_speed import MAP_GRID  # noqa: E402
 
-from twowheel_mj.physics.vehicle import VehicleParams  # noqa: E402
+from twowheel_mj.physics.params import VehicleParams  # noqa: E402
 from twowheel_mj.study import sweep  # noqa: E402
 from twowheel_mj.study.cluster import CLUSTER_CHUNK  # noqa: E402
 

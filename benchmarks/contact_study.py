@@ -24,7 +24,10 @@ import time
 import mujoco
 import numpy as np
 
-from twowheel_mj.physics.vehicle import VehicleIndex, VehicleParams, make_model, read_geometry
+from twowheel_mj.physics.names import VehicleIndex
+from twowheel_mj.physics.params import VehicleParams
+from twowheel_mj.physics.spec import make_model
+from twowheel_mj.physics.vehicle import read_geometry
 
 # The paper's cases (V_L, V_R) in m/s: section IV with L = 1.8 m.
 TURNS = [(-2.0, 5.0), (0.0, 5.0), (2.0, 5.0), (4.0, 5.0), (4.5, 5.0)]

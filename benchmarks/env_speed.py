@@ -28,8 +28,9 @@ import mujoco
 import numpy as np
 
 from twowheel_mj.control.stepper import Stepper
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.stepping import Schedule, SingleEngine, run
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 
 STEPS_PER_PERIOD = 10
 

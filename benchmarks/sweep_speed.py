@@ -25,8 +25,9 @@ import time
 
 import numpy as np
 
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.study import sweep
 
 MAP_GRID = {

@@ -137,7 +137,7 @@ MUTATIONS = (
         "tests/test_stepper.py::test_drive_twist_reports_r_2",
     ),
     _one(
-        "ros-separation-taken-as-l", "twowheel_mj/physics/vehicle.py",
+        "ros-separation-taken-as-l", "twowheel_mj/physics/ros.py",
         '"half_width": 0.5 * separation * multipliers[0],',
         '"half_width": separation * multipliers[0],',
         "tests/test_stepper.py::test_from_ros_maps_the_parameters",

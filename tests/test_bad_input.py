@@ -73,8 +73,9 @@ from twowheel_mj.control.closed_loop import simulate_closed_loop
 from twowheel_mj.control.odometry import OdometryParams
 from twowheel_mj.control.stepper import Stepper
 from twowheel_mj.paper import report
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import SimulationError, simulate
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.render import video as render
 from twowheel_mj.study import sweep, sweep_result
 from twowheel_mj.utils import inputs, outputs

@@ -11,7 +11,8 @@ import pytest
 from twowheel_mj.cli import main
 from twowheel_mj.control import calibration
 from twowheel_mj.control.odometry import OdometryParams
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.params import VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 
 R, L, SIDE = 0.35, 1.8, 4.0
 

@@ -19,8 +19,9 @@ from twowheel_mj.control.closed_loop import (
     closed_loop_program,
     simulate_closed_loop,
 )
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 
 L = 1.8
 

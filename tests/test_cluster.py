@@ -15,7 +15,7 @@ import time
 import pytest
 
 from twowheel_mj import cli
-from twowheel_mj.physics.vehicle import VehicleParams
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.study import sweep, sweep_result
 
 distributed = pytest.importorskip("distributed")  # the test extra installs it

@@ -31,8 +31,9 @@ from twowheel_mj.analytic.profiles import profile_program
 from twowheel_mj.analytic.programs import bowtie, stadium
 from twowheel_mj.analytic.segments import Program, Segment
 from twowheel_mj.physics import analysis
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 
 PAPER_L = 1.8
 PATH_TARGET = 0.005

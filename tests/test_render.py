@@ -14,8 +14,9 @@ from twowheel_mj.analytic.motion import MotionType
 from twowheel_mj.analytic.programs import stadium
 from twowheel_mj.analytic.segments import Program, Segment
 from twowheel_mj.cli import main
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.render import video as render
 
 SMALL = render.VideoOptions(width=160, height=96, fps=10, speed=4.0, camera="top")

@@ -19,9 +19,10 @@ from twowheel_mj.analytic.programs import bowtie, stadium
 from twowheel_mj.analytic.segments import Program, Segment
 from twowheel_mj.cli import main
 from twowheel_mj.physics import analysis
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import SimulationError, simulate
 from twowheel_mj.physics.trajectory import CSV_COLUMNS, META_COLUMNS, REFERENCE_COLUMNS, Trajectory
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 
 
 @pytest.fixture(scope="module")

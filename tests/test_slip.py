@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.trajectory import Trajectory
-from twowheel_mj.physics.vehicle import VehicleParams
 from twowheel_mj.study import slip, sweep
 
 PAPER = VehicleParams()

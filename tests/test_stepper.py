@@ -15,8 +15,9 @@ from twowheel_mj.analytic.programs import program_from_dict
 from twowheel_mj.analytic.segments import Planner, Program, Segment
 from twowheel_mj.cli import main
 from twowheel_mj.control.stepper import Stepper
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 
 L = 1.8
 SEGMENTS = (Segment(1.0, 1.5, 2.0), Segment(2.0, 1.0, 1.0), Segment(-1.0, 1.0, 0.6))

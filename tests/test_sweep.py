@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from twowheel_mj import cli
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import SimulationError, simulate
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.study import slip, sweep
 from twowheel_mj.utils.progress import SweepProgress
 

@@ -20,8 +20,9 @@ from twowheel_mj.control.tracker import (
     track,
 )
 from twowheel_mj.physics import analysis
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 
 L = 1.8
 GAINS = Gains(k_x=2.0, k_y=3.0, k_theta=4.0, k_heading=0.5)

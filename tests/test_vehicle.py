@@ -9,16 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from twowheel_mj.physics.names import VehicleIndex
+from twowheel_mj.physics.params import VehicleParams
+from twowheel_mj.physics.spec import make_model, make_spec, scene_path
 from twowheel_mj.physics.stepping import ServoFeedforward
-from twowheel_mj.physics.vehicle import (
-    Vehicle,
-    VehicleIndex,
-    VehicleParams,
-    make_model,
-    make_spec,
-    read_geometry,
-    scene_path,
-)
+from twowheel_mj.physics.vehicle import Vehicle, read_geometry
 
 
 def _warnings(data: mujoco.MjData) -> int:
@@ -244,8 +239,8 @@ def test_default_wheel_scales_change_nothing() -> None:
 def test_the_clis_preset_names_are_the_vehicles():
     """The CLI keeps its own copy (its start must not import mujoco): the two agree."""
     from twowheel_mj.commands import _common
-    from twowheel_mj.physics import vehicle
+    from twowheel_mj.physics import params
 
-    assert _common.PRESETS == vehicle.PRESETS
-    for name in vehicle.PRESETS:
-        assert vehicle.VehicleParams.resolve(name) == getattr(vehicle.VehicleParams, name)()
+    assert _common.PRESETS == params.PRESETS
+    for name in params.PRESETS:
+        assert params.VehicleParams.resolve(name) == getattr(params.VehicleParams, name)()

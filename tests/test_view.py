@@ -8,7 +8,8 @@ from twowheel_mj.analytic.programs import stadium
 from twowheel_mj.cli import main
 from twowheel_mj.commands import view
 from twowheel_mj.control.stepper import Stepper
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.params import VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 
 
 def test_no_display_is_one_line_and_exit_2(monkeypatch, capsys):

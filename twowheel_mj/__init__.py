@@ -33,7 +33,7 @@ _PHYSICS = {  # name -> module, imported on first use (they load mujoco)
     "SimulationError": "twowheel_mj.physics.stepping",
     "Trajectory": "twowheel_mj.physics.trajectory",
     "Vehicle": "twowheel_mj.physics.vehicle",
-    "VehicleParams": "twowheel_mj.physics.vehicle",
+    "VehicleParams": "twowheel_mj.physics.params",
     "simulate_closed_loop": "twowheel_mj.control.closed_loop",
     "Stepper": "twowheel_mj.control.stepper",
     "track": "twowheel_mj.control.tracker",

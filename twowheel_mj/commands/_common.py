@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-PRESETS = ("paper", "indoor", "plain_servo")  # `vehicle.PRESETS`, without importing mujoco
+PRESETS = ("paper", "indoor", "plain_servo")  # `params.PRESETS`, without importing mujoco
 
 _NOTES: list[str] = []
 
@@ -107,7 +107,7 @@ def vehicle_params(args: argparse.Namespace):
     """The VehicleParams the options describe (mujoco is imported here, not at CLI start)."""
     import dataclasses
 
-    from twowheel_mj.physics.vehicle import VehicleParams
+    from twowheel_mj.physics.params import VehicleParams
 
     quiet_mujoco_warnings()
     params = VehicleParams.resolve(args.vehicle, name="--vehicle")

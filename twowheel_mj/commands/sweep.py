@@ -165,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
     if args.resume and args.output is None:
         raise ValueError("--resume needs -o FILE (the output to resume)")
 
-    from twowheel_mj.physics.vehicle import VehicleParams
+    from twowheel_mj.physics.params import VehicleParams
     from twowheel_mj.study import sweep
 
     base = getattr(VehicleParams, preset)()

@@ -73,8 +73,9 @@ from twowheel_mj.analytic.profiles import profile_program
 from twowheel_mj.analytic.programs import plan_for
 from twowheel_mj.analytic.segments import Program
 from twowheel_mj.control.stepper import Stepper
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import check_program
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.render.video import check_frame_size
 from twowheel_mj.utils.inputs import choice, finite_number
 

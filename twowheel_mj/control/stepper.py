@@ -29,6 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from twowheel_mj.analytic import kinematics
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import check_record_every
 from twowheel_mj.physics.stepping import (
     MAX_WHEEL_LIFT,
@@ -38,7 +39,7 @@ from twowheel_mj.physics.stepping import (
     build_trajectory,
 )
 from twowheel_mj.physics.trajectory import Trajectory
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.utils.inputs import choice, finite_number, integer
 
 __all__ = ["Observation", "Stepper"]

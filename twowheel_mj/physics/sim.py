@@ -22,6 +22,7 @@ import numpy as np
 
 from twowheel_mj.analytic.profiles import profile_program
 from twowheel_mj.analytic.segments import Program
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.stepping import (
     MAX_WHEEL_LIFT,
     SETTLE_TIME,
@@ -35,7 +36,7 @@ from twowheel_mj.physics.stepping import (
     run,
 )
 from twowheel_mj.physics.trajectory import Trajectory
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
+from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.utils.inputs import integer
 
 __all__ = [

@@ -22,10 +22,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from twowheel_mj.physics import stepping
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import RunPlan, plan_run
 from twowheel_mj.physics.stepping import BatchEngine, Schedule, build_trajectory
 from twowheel_mj.physics.trajectory import Trajectory
-from twowheel_mj.physics.vehicle import Vehicle, VehicleParams, read_geometry
+from twowheel_mj.physics.vehicle import Vehicle, read_geometry
 from twowheel_mj.study.grid import CASE_PROFILE, Case
 from twowheel_mj.utils.inputs import integer
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from twowheel_mj.analytic import kinematics
 from twowheel_mj.analytic.segments import Program, Segment
-from twowheel_mj.physics.vehicle import VehicleParams
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.utils.inputs import finite_number
 
 __all__ = ["CASE_PROFILE", "DEFAULT_DURATION", "DRIVE_AXES", "MAX_CASES", "Case", "expand_grid"]

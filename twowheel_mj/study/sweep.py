@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.trajectory import atomic_write
-from twowheel_mj.physics.vehicle import VehicleParams
 from twowheel_mj.study import slip
 from twowheel_mj.study.batch import (
     DEFAULT_RECORD_EVERY,
