@@ -5,7 +5,7 @@ Run:  python benchmarks/env_speed.py [--periods 2000] [--repeats 7]
 All at a 20 ms control period (10 physics steps of 2 ms) on the paper vehicle, interleaved in
 one process, min over the repeats of the time per control period:
 
-- core: the stepping core's own loop (`twowheel_mj.physics.stepping.run`) driving a `Schedule` whose
+- core: the stepping core's own loop (`twowheel_mj.physics.loop.run`) driving a `Schedule` whose
   command changes every period, recording every period: what `simulate` pays for the same
   commands (settling excluded);
 - bare mj_step: ``mj_step(model, data, nstep=10)`` alone, no servo model, recording or checks;
@@ -28,8 +28,10 @@ import mujoco
 import numpy as np
 
 from twowheel_mj.control.stepper import Stepper
+from twowheel_mj.physics.engines import SingleEngine
+from twowheel_mj.physics.loop import run
 from twowheel_mj.physics.params import VehicleParams
-from twowheel_mj.physics.stepping import Schedule, SingleEngine, run
+from twowheel_mj.physics.sources import Schedule
 from twowheel_mj.physics.vehicle import Vehicle
 
 STEPS_PER_PERIOD = 10

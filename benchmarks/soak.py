@@ -22,8 +22,8 @@ import numpy as np
 from twowheel_mj.analytic import kinematics
 from twowheel_mj.analytic.segments import Program, Segment
 from twowheel_mj.physics.analysis import fit_circle
+from twowheel_mj.physics.engines import SingleEngine
 from twowheel_mj.physics.sim import raise_on_warning, simulate
-from twowheel_mj.physics.stepping import SingleEngine
 from twowheel_mj.physics.vehicle import Vehicle
 
 V_LEFT, V_RIGHT = 2.0, 1.0

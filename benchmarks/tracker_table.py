@@ -37,9 +37,9 @@ from twowheel_mj.analytic.segments import Program
 from twowheel_mj.control.closed_loop import simulate_closed_loop
 from twowheel_mj.control.tracker import path_deviation, track
 from twowheel_mj.physics import analysis
+from twowheel_mj.physics.faults import SimulationError
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
-from twowheel_mj.physics.stepping import SimulationError
 from twowheel_mj.physics.vehicle import Vehicle
 
 CASES = (  # (column, friction, ramps planned for this friction instead of the floor's)

@@ -106,7 +106,7 @@ MUTATIONS = (
         "tests/test_motion.py",
     ),
     _one(
-        "sweep-flip-one-sample-short", "twowheel_mj/physics/stepping.py",
+        "sweep-flip-one-sample-short", "twowheel_mj/physics/engines.py",
         "self.n_recorded[sim] = self._samples", "self.n_recorded[sim] = self._samples - 1",
         "tests/test_sweep.py::test_a_flip_stops_only_that_run_at_the_serial_runners_time",
     ),

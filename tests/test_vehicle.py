@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from twowheel_mj.physics.feedforward import ServoFeedforward
 from twowheel_mj.physics.names import VehicleIndex
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.spec import make_model, make_spec, scene_path
-from twowheel_mj.physics.stepping import ServoFeedforward
 from twowheel_mj.physics.vehicle import Vehicle, read_geometry
 
 

@@ -30,7 +30,7 @@ if "gymnasium" in __import__("sys").modules:  # register Track-v0 only if it cos
 
 _PHYSICS = {  # name -> module, imported on first use (they load mujoco)
     "simulate": "twowheel_mj.physics.sim",
-    "SimulationError": "twowheel_mj.physics.stepping",
+    "SimulationError": "twowheel_mj.physics.faults",
     "Trajectory": "twowheel_mj.physics.trajectory",
     "Vehicle": "twowheel_mj.physics.vehicle",
     "VehicleParams": "twowheel_mj.physics.params",

@@ -28,7 +28,7 @@ Transitions between segments (ramp profile):
   kept, so a straight keeps its length and a turn its angle, but the path cuts corners.
 
 Starts: ``"rest"`` ramps the first segment up from rest; ``"at-speed"`` starts the vehicle in the
-first segment's steady motion (`twowheel_mj.physics.stepping.SingleEngine.set_motion`), with no ramp-up.
+first segment's steady motion (`twowheel_mj.physics.engines.SingleEngine.set_motion`), with no ramp-up.
 Ends: ``"rest"`` ramps the last segment down to rest; ``"at-speed"`` ends the run while it still
 holds its speeds (a single drive, as the paper's simulations), so nothing brakes.
 

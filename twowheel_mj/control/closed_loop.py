@@ -198,8 +198,8 @@ class _Tracker:
 
 
 class _SegmentController:
-    """The `twowheel_mj.physics.stepping.Controller` for a closed-loop program (pure Python floats: it runs
-    after every physics step)."""
+    """The `twowheel_mj.physics.sources.Controller` for a closed-loop program (pure Python floats:
+    it runs after every physics step)."""
 
     def __init__(
         self,

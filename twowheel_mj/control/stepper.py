@@ -1,11 +1,11 @@
 """Step the vehicle yourself: reset to a pose, command wheel speeds or a twist, read the state.
 
-`Stepper` is the library's control API, for a user's own controller (a path tracker, an RL
-policy through `twowheel_mj.control.env`, a ``cmd_vel`` loop) and for the viewer. It drives the same
-stepping core as `twowheel_mj.physics.sim.simulate` (`twowheel_mj.physics.stepping.Loop` on a `SingleEngine`):
-the same settling, servo model (load feedforward included), recording and fault checks, so a
-command sequence held for a `Program`'s segment durations gives that program's step-profile
-trajectory bit for bit.
+`Stepper` is the library's control API, for a user's own controller (a path tracker, an RL policy
+through `twowheel_mj.control.env`, a ``cmd_vel`` loop) and for the viewer. It drives the same
+stepping core as `twowheel_mj.physics.sim.simulate` (`twowheel_mj.physics.loop.Loop` on a
+`SingleEngine`): the same settling, servo model (load feedforward included), recording and fault
+checks, so a command sequence held for a `Program`'s segment durations gives that program's
+step-profile trajectory bit for bit.
 
 Commands are held for one control period (an integer number of physics steps) and jump between
 periods, as a motor controller's setpoints do; the servos' torque limit shapes each jump. Units:
@@ -29,15 +29,12 @@ from typing import NamedTuple
 import numpy as np
 
 from twowheel_mj.analytic import kinematics
+from twowheel_mj.physics.assembly import build_trajectory
+from twowheel_mj.physics.engines import SingleEngine
+from twowheel_mj.physics.faults import MAX_WHEEL_LIFT, SimulationError
+from twowheel_mj.physics.loop import Loop
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import check_record_every
-from twowheel_mj.physics.stepping import (
-    MAX_WHEEL_LIFT,
-    Loop,
-    SimulationError,
-    SingleEngine,
-    build_trajectory,
-)
 from twowheel_mj.physics.trajectory import Trajectory
 from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.utils.inputs import choice, finite_number, integer
@@ -47,7 +44,7 @@ __all__ = ["Observation", "Stepper"]
 
 class Observation(NamedTuple):
     """The vehicle's state after a control period (sensors read one physics step late, as in
-    every runner: see `twowheel_mj.physics.stepping`).
+    every runner: see `twowheel_mj.physics.loop`).
 
     Attributes:
       time: the state's time (s) since the reset.

@@ -82,9 +82,9 @@ from twowheel_mj.analytic.segments import Program
 from twowheel_mj.control.odometry import Encoders, Odometry, OdometryParams
 from twowheel_mj.control.stepper import Stepper
 from twowheel_mj.physics import analysis
+from twowheel_mj.physics.faults import SimulationError
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import check_program
-from twowheel_mj.physics.stepping import SimulationError
 from twowheel_mj.physics.trajectory import Trajectory
 from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.utils.inputs import choice, finite_number

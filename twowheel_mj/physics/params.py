@@ -96,7 +96,7 @@ class VehicleParams:
             `servo_torque_limit`: half of what the wheel's traction can pass, so a start at the
             limit does not spin the wheels.
         servo_feedforward: True (default): the wheel servos add the steady load torque of the
-            commanded motion to their command, ctrl + r F / kv (`twowheel_mj.physics.stepping.
+            commanded motion to their command, ctrl + r F / kv (`twowheel_mj.physics.feedforward.
             ServoFeedforward`), as a motor controller with a load model does, so a steady turn
             needs no speed error; False: a plain velocity servo, whose compliance
             r^2 d m V_P / (2 L^2 kv) bends every turn (docs/slip_study.md).

@@ -5,7 +5,7 @@ servos as wheel angular speeds omega_wheel = V / r, and switches at the segment 
 closes a loop on the pose in `simulate`. `simulate_controlled` is the closed-loop runner: a
 `Controller` (see `twowheel_mj.control.closed_loop`) sees the encoders and the true pose after every
 physics step and decides the commands and when each segment ends. Both are the stepping core
-(`twowheel_mj.physics.stepping`) with a different command source.
+(`twowheel_mj.physics.loop`) with a different command source.
 
 Timing: segment k runs the physics steps n with start_k <= (n + 1/2) dt < start_{k+1}, so each
 boundary lands on the nearest step (error <= dt/2, no drift). Samples are taken every
@@ -22,19 +22,12 @@ import numpy as np
 
 from twowheel_mj.analytic.profiles import profile_program
 from twowheel_mj.analytic.segments import Program
+from twowheel_mj.physics.assembly import build_trajectory
+from twowheel_mj.physics.engines import SETTLE_TIME, SingleEngine
+from twowheel_mj.physics.faults import MAX_WHEEL_LIFT, SimulationError, raise_on_warning
+from twowheel_mj.physics.loop import run
 from twowheel_mj.physics.params import VehicleParams
-from twowheel_mj.physics.stepping import (
-    MAX_WHEEL_LIFT,
-    SETTLE_TIME,
-    Controller,
-    ControllerSource,
-    Schedule,
-    SimulationError,
-    SingleEngine,
-    build_trajectory,
-    raise_on_warning,
-    run,
-)
+from twowheel_mj.physics.sources import Controller, ControllerSource, Schedule
 from twowheel_mj.physics.trajectory import Trajectory
 from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.utils.inputs import integer
@@ -210,7 +203,7 @@ def plan_run(
 
 def settled_data(vehicle: Vehicle, pose0: tuple[float, float, float]) -> mujoco.MjData:
     """A fresh MjData with P at ``pose0`` (x m, y m, theta rad), settled at rest, time 0
-    (`twowheel_mj.physics.stepping.SingleEngine.settle`).
+    (`twowheel_mj.physics.engines.SingleEngine.settle`).
 
     Raises:
       SimulationError: MuJoCo warned while settling.
@@ -243,10 +236,11 @@ def simulate(
 ) -> Trajectory:
     """Drive ``program`` open loop on the MuJoCo vehicle and record what the physics did.
 
-    The segments' speeds reach the servos through a motion profile (`twowheel_mj.analytic.profiles`):
-    by default acceleration-limited, ratio-preserving ramps that stop between segments, so P
-    follows the paper's circles from the first centimetre and every segment covers its planned
-    distance and angle. ``trajectory.reference`` is the kinematics of the commands sent.
+    The segments' speeds reach the servos through a motion profile
+    (`twowheel_mj.analytic.profiles`): by default acceleration-limited, ratio-preserving ramps that
+    stop between segments, so P follows the paper's circles from the first centimetre and every
+    segment covers its planned distance and angle. ``trajectory.reference`` is the kinematics of the
+    commands sent.
 
     Args:
       program: the segments, planned for this vehicle's L.

@@ -4,7 +4,7 @@
 once by `Vehicle.build` (exactly as the serial runner does) and handed to the batch through
 ``Batch.set_models``, so structural variants (cone, wheel shape, masses, CoM) and numeric ones
 share one batch. Settling, commanding, recording and fault checks are the serial runner's
-(`twowheel_mj.physics.stepping`), so each recorded trajectory is bit-for-bit the one
+(`twowheel_mj.physics.loop`), so each recorded trajectory is bit-for-bit the one
 `twowheel_mj.physics.sim.simulate` gives (``tests/test_sweep.py``).
 
 A run the serial runner would stop (a MuJoCo warning, the chassis tilting past 45 deg, an error
@@ -21,10 +21,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from twowheel_mj.physics import stepping
+from twowheel_mj.physics import loop
+from twowheel_mj.physics.assembly import build_trajectory
+from twowheel_mj.physics.engines import BatchEngine
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import RunPlan, plan_run
-from twowheel_mj.physics.stepping import BatchEngine, Schedule, build_trajectory
+from twowheel_mj.physics.sources import Schedule
 from twowheel_mj.physics.trajectory import Trajectory
 from twowheel_mj.physics.vehicle import Vehicle, read_geometry
 from twowheel_mj.study.grid import CASE_PROFILE, Case
@@ -260,7 +262,7 @@ def _run_batch(
     engine.settle([plan.pose0 for plan in plans])
     first = plans[0]
     commands = np.stack([plan.commands for plan in plans], axis=1)  # (pieces, nsim, 2) rad/s
-    recording = stepping.run(
+    recording = loop.run(
         engine, Schedule(first.starts, commands, first.segment), record_every=record_every
     )
     advance(max(first.total_steps - engine.steps_run, 0) * len(cases))  # runs that all stopped

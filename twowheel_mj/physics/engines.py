@@ -1,0 +1,246 @@
+"""The engines that hold the physics state: one ``MjData`` (`SingleEngine`) or a batch.
+
+`SingleEngine` raises `SimulationError` on a fault; `BatchEngine` (``mujoco.batch.Batch``) stops
+a faulty simulation alone and keeps what it recorded. Both settle the vehicle, command its wheels
+through `ServoFeedforward`, step in C and check the samples the loop hands them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+from twowheel_mj.analytic import kinematics
+from twowheel_mj.physics.faults import (
+    CHECK_BLOCK,
+    MAX_WHEEL_LIFT,
+    MIN_UPRIGHT,
+    LiftCheck,
+    SimulationError,
+    raise_on_warning,
+)
+from twowheel_mj.physics.feedforward import ServoFeedforward
+from twowheel_mj.physics.vehicle import Vehicle, place, upright_of, yaw_of
+
+__all__ = [
+    "SETTLE_TIME",
+    "BatchEngine",
+    "SingleEngine",
+]
+
+SETTLE_TIME = 0.3
+"""Seconds the vehicle rests with zero commands before the run starts (s).
+
+The model starts with its wheels exactly touching the floor; the soft contacts then sink to
+their equilibrium depth within a few contact time constants (4 ms), so 0.3 s is ample."""
+
+
+class SingleEngine:
+    """One simulation on one ``MjData``; a fault raises `SimulationError`.
+
+    Args:
+      vehicle: the built vehicle.
+      max_wheel_lift: stop when a wheel centre rises more than this (m) above rest; None: never.
+    """
+
+    check_every = CHECK_BLOCK
+    judges_lift = True
+
+    def __init__(self, vehicle: Vehicle, *, max_wheel_lift: float | None = MAX_WHEEL_LIFT):
+        self.vehicle = vehicle
+        self.model = vehicle.model
+        self.data = mujoco.MjData(self.model)
+        self._faults = LiftCheck(vehicle, max_wheel_lift)
+        self._motors = [vehicle.index.left_motor, vehicle.index.right_motor]
+        self._servo = ServoFeedforward(vehicle, enabled=vehicle.params.servo_feedforward)
+        self.sensordata = self.data.sensordata
+        self.active = True
+
+    def settle(self, pose0: tuple[float, float, float]) -> None:
+        """P at ``pose0`` (x m, y m, theta rad), `SETTLE_TIME` at rest, time 0, sensors fresh.
+
+        The wheels start exactly touching the floor; the soft contacts sink to equilibrium.
+        """
+        model, data = self.model, self.data
+        place(data.qpos, self.vehicle.index.root_qpos_adr, pose0)
+        mujoco.mj_forward(model, data)
+        mujoco.mj_step(model, data, nstep=max(1, int(round(SETTLE_TIME / model.opt.timestep))))
+        raise_on_warning(data, time=0.0, segment=0)
+        data.time = 0.0
+        mujoco.mj_forward(model, data)
+        self._faults.rest_height = self.sensordata[self._faults.lift_index].copy()
+
+    def set_motion(self, v_left: float, v_right: float) -> None:
+        """Put the settled vehicle in the steady motion of wheel speeds (V_L, V_R) (m/s).
+
+        P moves at V_P along its heading and the chassis yaws at omega (eqs. 5-7); each wheel
+        spins at V / r about its axle; the servos are commanded the same, so they hold it. The
+        contacts keep their settled depth; the caster is frictionless, so it needs no spin.
+        """
+        model, data, index = self.model, self.data, self.vehicle.index
+        geometry = self.vehicle.geometry
+        speed = float(kinematics.center_speed(v_left, v_right))
+        rate = float(kinematics.yaw_rate(v_left, v_right, geometry.half_width))
+        heading = float(yaw_of(data.qpos[index.root_qpos_adr + 3 : index.root_qpos_adr + 7]))
+        # Free joint: linear velocity of the body origin (the axle midpoint P, world frame),
+        # then angular velocity in the body frame (level: a pure yaw rate).
+        root = index.root_qvel_adr
+        data.qvel[root : root + 6] = (speed * math.cos(heading), speed * math.sin(heading), 0.0,
+                                      0.0, 0.0, rate)  # fmt: skip
+        data.qvel[index.left_wheel_qvel_adr] = v_left / geometry.wheel_radius
+        data.qvel[index.right_wheel_qvel_adr] = v_right / geometry.wheel_radius
+        self.set_ctrl(np.array([v_left, v_right]) / geometry.wheel_radius)
+        mujoco.mj_forward(model, data)
+
+    def set_ctrl(self, ctrl: np.ndarray, accel: np.ndarray | None = None) -> None:
+        """Command wheel speeds ``ctrl`` (left, right) (rad/s), changing at ``accel``
+        (rad/s^2, or None), through the servo model."""
+        servo = self._servo
+        if servo.enabled:  # plain floats: a ramp sets a command every step
+            self.data.ctrl[self._motors] = servo.one(float(ctrl[0]), float(ctrl[1]), accel)
+        else:
+            self.data.ctrl[self._motors] = ctrl
+
+    def step(self, nstep: int) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=nstep)
+
+    def fine(self, row: np.ndarray) -> bool:
+        """True when no warning was counted and ``row`` is upright, both wheels down (cheap)."""
+        return not self.data.warning.number.any() and self._faults.fine(row)
+
+    def check(
+        self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray, ctrl: np.ndarray
+    ) -> None:
+        """Warnings counted so far, then flips/lifts among ``rows``; raises on the first."""
+        if self.data.warning.number.any():
+            # MuJoCo resets the state (time included) when it diverges: name the window.
+            raise_on_warning(
+                self.data, time=float(times[0]), segment=int(segments[0]),
+                until=float(times[-1]),
+            )  # fmt: skip
+        fault = self._faults.first_fault(rows, ctrl)
+        if fault is not None:
+            i, message = fault
+            raise SimulationError(message, time=float(times[i]), segment=int(segments[i]))
+
+
+class BatchEngine:
+    """Simulations of several vehicle models stepped together by ``mujoco.batch.Batch``.
+
+    A simulation that faults (a MuJoCo warning, a flip, an error raised inside MuJoCo) is stopped
+    alone: its ``status``, ``fail_time``, ``message`` and ``n_recorded`` say where. Wheel lift is
+    not a fault here (a sweep measures it).
+
+    Args:
+      vehicles: one per simulation, all of one vehicle structure and timestep.
+      nthread: batch threads (0: all CPUs).
+      progress: called with the number of physics steps just run, summed over simulations.
+    """
+
+    check_every = 1
+    judges_lift = False
+
+    def __init__(
+        self,
+        vehicles: Sequence[Vehicle],
+        *,
+        nthread: int = 0,
+        progress: Callable[[int], None] | None = None,
+    ):
+        first = vehicles[0]
+        self.vehicle = first
+        self.model = first.model
+        self.nsim = len(vehicles)
+        self.batch = mjbatch.Batch(first.model, self.nsim, nthread)
+        self.batch.set_models([v.model for v in vehicles])
+        # Derived fields must be bound before the calls that fill them.
+        self.sensordata = self.batch.bind("sensordata")
+        self._ctrl = self.batch.bind("ctrl")
+        self._motors = [first.index.left_motor, first.index.right_motor]
+        self._servos = [ServoFeedforward(v, enabled=v.params.servo_feedforward) for v in vehicles]
+        self._quat = first.sensor_slices()["axle_quat"]
+        self._progress = progress
+        self._dt = float(first.model.opt.timestep)
+        self._step = 0
+        self._samples = 0
+        self.status = ["ok"] * self.nsim
+        self.fail_time = [math.nan] * self.nsim
+        self.message = [""] * self.nsim
+        self.n_recorded = np.zeros(self.nsim, dtype=np.int64)
+        self.alive = np.ones(self.nsim, dtype=bool)
+        self.active = True
+
+    def _stop(self, sims, kind: str, time: float, text: str) -> None:
+        for sim in sims:
+            if self.alive[sim]:
+                self.alive[sim] = False
+                self.status[sim], self.fail_time[sim], self.message[sim] = kind, time, text
+                self.n_recorded[sim] = self._samples
+        self.active = bool(self.alive.any())
+
+    def _call(self, method: Callable[..., None], time: float, **kwargs) -> None:
+        ids = np.flatnonzero(self.alive).astype(np.int32)
+        if ids.size == 0:
+            return
+        try:
+            method(ids=ids if ids.size < self.nsim else None, **kwargs)
+        except mjbatch.SimulationError as error:
+            for sim in error.ids:
+                self._stop([int(sim)], "error", time, self.batch.error(int(sim)))
+
+    def _check_state(self, time: float) -> None:
+        counts = self.batch.warning[:, :, 1]
+        for sim in np.flatnonzero(self.alive & np.any(counts > 0, axis=1)):
+            kinds = [mujoco.mjtWarning(k).name.removeprefix("mjWARN_") for k in
+                     np.flatnonzero(counts[sim])]  # fmt: skip
+            self._stop([int(sim)], "warning", time, f"MuJoCo warning {', '.join(kinds)}")
+        flipped = np.flatnonzero(self.alive & (upright_of(self.sensordata[:, self._quat]) <
+                                               MIN_UPRIGHT))  # fmt: skip
+        self._stop(flipped.tolist(), "flipped", time, "chassis tilted beyond 45 deg")
+
+    def settle(self, poses: Sequence[tuple[float, float, float]]) -> None:
+        """As `SingleEngine.settle`, each simulation at its own pose."""
+        batch = self.batch
+        batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        qpos = batch.bind("qpos")
+        root = self.vehicle.index.root_qpos_adr
+        for sim, pose in enumerate(poses):
+            place(qpos[sim], root, pose)
+        self._call(batch.forward, 0.0)
+        self._call(batch.step, 0.0, nstep=max(1, int(round(SETTLE_TIME / self._dt))))
+        self._check_state(0.0)
+        batch.bind("time")[:] = 0.0
+        self._call(batch.forward, 0.0)
+        self._samples = 1  # the settled state is the first sample
+
+    @property
+    def steps_run(self) -> int:
+        """Physics steps the batch has run since settling."""
+        return self._step
+
+    def set_ctrl(self, ctrl: np.ndarray, accel: np.ndarray | None = None) -> None:
+        """Command wheel speeds ``ctrl`` (nsim, 2) (rad/s), each through its servo model."""
+        accels = [None] * self.nsim if accel is None else accel
+        sims = zip(self._servos, ctrl, accels, strict=True)
+        self._ctrl[:, self._motors] = [servo(c, a) for servo, c, a in sims]
+
+    def step(self, nstep: int) -> None:
+        self._call(self.batch.step, (self._step + nstep) * self._dt, nstep=nstep)
+        self._step += nstep
+        if self._progress is not None:
+            self._progress(nstep * self.nsim)
+
+    def fine(self, row: np.ndarray) -> bool:
+        """Never: a batch counts every sample in `check`."""
+        return False
+
+    def check(
+        self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray, ctrl: np.ndarray
+    ) -> None:
+        """Stop the simulations that faulted at the latest sample (one sample at a time)."""
+        self._samples += len(rows)
+        self._check_state(float(times[-1]))
