@@ -2,10 +2,11 @@
 
 Measures, in one run on this machine:
 
-- frames/s of `twowheel_mj.render.video.VideoRenderer.frame` (pose replay, trails, caster, overlay)
-  over the stadium run, against a bare ``Renderer.update_scene`` + ``render`` loop at the same
-  size and camera (target ratio >= 0.9). The two loops alternate in rounds and each reports its
-  median round, so that a background burst on a 2-core machine does not favour either;
+- frames/s of `twowheel_mj.render.renderer.VideoRenderer.frame` (pose replay, trails, caster,
+  overlay) over the stadium run, against a bare ``Renderer.update_scene`` + ``render`` loop at
+  the same size and camera (target ratio >= 0.9). The two loops alternate in rounds and each
+  reports its median round, so that a background burst on a 2-core machine does not favour
+  either;
 - frames/s of `render_video` (the same frames, encoded to mp4 by ffmpeg);
 - wall time of ``twowheel-mj paper`` (and ``--quick``) in a subprocess, into a temporary folder.
 
@@ -28,7 +29,10 @@ from pathlib import Path
 import numpy as np
 
 from twowheel_mj.analytic.programs import stadium
-from twowheel_mj.render import video as render  # first: sets MUJOCO_GL before mujoco is imported
+from twowheel_mj.render.gl import gl_backend
+from twowheel_mj.render.options import VideoOptions
+from twowheel_mj.render.renderer import VideoRenderer  # sets MUJOCO_GL before mujoco is imported
+from twowheel_mj.render.video import render_video
 
 
 def _fps(loop, frames: int) -> float:
@@ -37,7 +41,7 @@ def _fps(loop, frames: int) -> float:
     return frames / (time.perf_counter() - started)
 
 
-def render_loops(options: render.VideoOptions, rounds: int, per_round: int) -> dict[str, float]:
+def render_loops(options: VideoOptions, rounds: int, per_round: int) -> dict[str, float]:
     import mujoco
 
     from twowheel_mj.physics.sim import simulate
@@ -48,7 +52,7 @@ def render_loops(options: render.VideoOptions, rounds: int, per_round: int) -> d
     trajectory = simulate(program, vehicle=vehicle)
     times = np.linspace(0.0, float(trajectory.t[-1]), per_round)
     project_fps, bare_fps = [], []
-    with render.VideoRenderer(trajectory, vehicle, program=program, options=options) as ours:
+    with VideoRenderer(trajectory, vehicle, program=program, options=options) as ours:
         bare = mujoco.Renderer(vehicle.model, options.height, options.width)
         data = mujoco.MjData(vehicle.model)
         mujoco.mj_forward(vehicle.model, data)
@@ -73,7 +77,7 @@ def render_loops(options: render.VideoOptions, rounds: int, per_round: int) -> d
         bare.close()
         lines = len(ours._lines.start) + ours._n_static
     with tempfile.TemporaryDirectory() as folder:
-        short = render.VideoOptions(
+        short = VideoOptions(
             width=options.width,
             height=options.height,
             fps=options.fps,
@@ -81,7 +85,7 @@ def render_loops(options: render.VideoOptions, rounds: int, per_round: int) -> d
             camera=options.camera,
             duration=20.0,
         )
-        info = render.render_video(
+        info = render_video(
             trajectory, Path(folder) / "v.mp4", vehicle=vehicle, program=program, options=short
         )
     return {
@@ -111,10 +115,10 @@ def main() -> None:
     args = parser.parse_args()
     import mujoco
 
-    options = render.VideoOptions()
+    options = VideoOptions()
     result = render_loops(options, args.rounds, args.frames)
     print(
-        f"MuJoCo {mujoco.__version__}, MUJOCO_GL={render.gl_backend()}, "
+        f"MuJoCo {mujoco.__version__}, MUJOCO_GL={gl_backend()}, "
         f"{options.width}x{options.height}, camera {options.camera}, "
         f"{result['trail_geoms']} trail/guide line geoms, median of {args.rounds} rounds x "
         f"{args.frames} frames"

@@ -116,7 +116,7 @@ MUTATIONS = (
         "tests/test_paper.py::test_report_rows_are_the_measurements_of_their_own_runs",
     ),
     _one(
-        "render-chooses-no-backend", "twowheel_mj/render/video.py",
+        "render-chooses-no-backend", "twowheel_mj/render/renderer.py",
         "\nselect_gl_backend()  # before anything", "\npass  # before anything",
         "tests/test_render.py::test_the_renderer_chooses_a_headless_backend_before_mujoco_loads",
     ),

@@ -75,7 +75,10 @@ from twowheel_mj.control.stepper import Stepper
 from twowheel_mj.paper import report
 from twowheel_mj.physics.sim import SimulationError, simulate
 from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
-from twowheel_mj.render import video as render
+from twowheel_mj.render import video
+from twowheel_mj.render.options import VideoOptions
+from twowheel_mj.render.renderer import VideoRenderer, open_renderer
+from twowheel_mj.render.video import render_video
 from twowheel_mj.study import sweep, sweep_result
 from twowheel_mj.utils import inputs, outputs
 
@@ -771,41 +774,41 @@ API_CASES = [
         c.program, vehicle=c.vehicle, odometry="nominal")),
     # rendering
     _api("framebuffer", "open_renderer width", "width 1922 px exceeds", lambda c, t: _close(
-        render.open_renderer(c.vehicle.model, 1922, 360))),
+        open_renderer(c.vehicle.model, 1922, 360))),
     _api("framebuffer", "open_renderer height", "height 1082 px exceeds", lambda c, t: _close(
-        render.open_renderer(c.vehicle.model, 640, 1082))),
+        open_renderer(c.vehicle.model, 640, 1082))),
     _api("framebuffer", "open_renderer 4k", "width 3840 px exceeds", lambda c, t: _close(
-        render.open_renderer(c.vehicle.model, 3840, 2160))),
-    _api("framebuffer", "VideoRenderer", "width 1922 px exceeds", lambda c, t: render.VideoRenderer(
-        c.trajectory, c.vehicle, options=render.VideoOptions(width=1922))),
-    _api("framebuffer", "render_video", "height 1082 px exceeds", lambda c, t: render.render_video(
+        open_renderer(c.vehicle.model, 3840, 2160))),
+    _api("framebuffer", "VideoRenderer", "width 1922 px exceeds", lambda c, t: VideoRenderer(
+        c.trajectory, c.vehicle, options=VideoOptions(width=1922))),
+    _api("framebuffer", "render_video", "height 1082 px exceeds", lambda c, t: render_video(
         c.trajectory, t / "v.mp4", vehicle=c.vehicle,
-        options=render.VideoOptions(height=1082))),
+        options=VideoOptions(height=1082))),
     _api("framebuffer", "open_renderer zero", "width", lambda c, t: _close(
-        render.open_renderer(c.vehicle.model, 0, 0))),
+        open_renderer(c.vehicle.model, 0, 0))),
     _api("framebuffer", "open_renderer negative", "width", lambda c, t: _close(
-        render.open_renderer(c.vehicle.model, -2, 360))),
+        open_renderer(c.vehicle.model, -2, 360))),
     _api("type", "open_renderer str", "width", lambda c, t: _close(
-        render.open_renderer(c.vehicle.model, "640", 360))),
+        open_renderer(c.vehicle.model, "640", 360))),
     _api("type", "open_renderer float", "width", lambda c, t: _close(
-        render.open_renderer(c.vehicle.model, 640.5, 360))),
-    _api("type", "VideoOptions odd width", "width", lambda c, t: render.VideoOptions(width=641)),
-    _api("type", "VideoOptions float height", "height", lambda c, t: render.VideoOptions(
+        open_renderer(c.vehicle.model, 640.5, 360))),
+    _api("type", "VideoOptions odd width", "width", lambda c, t: VideoOptions(width=641)),
+    _api("type", "VideoOptions float height", "height", lambda c, t: VideoOptions(
         height=360.0)),
-    _api("zero", "VideoOptions fps", "fps", lambda c, t: render.VideoOptions(fps=0)),
-    _api("inf", "VideoOptions speed", "speed", lambda c, t: render.VideoOptions(speed=INF)),
-    _api("negative", "VideoOptions duration", "duration", lambda c, t: render.VideoOptions(
+    _api("zero", "VideoOptions fps", "fps", lambda c, t: VideoOptions(fps=0)),
+    _api("inf", "VideoOptions speed", "speed", lambda c, t: VideoOptions(speed=INF)),
+    _api("negative", "VideoOptions duration", "duration", lambda c, t: VideoOptions(
         duration=-1)),
-    _api("name", "VideoOptions camera", "camera", lambda c, t: render.VideoOptions(camera="side")),
-    _api("huge", "VideoOptions fps", "fps", lambda c, t: render.VideoOptions(
+    _api("name", "VideoOptions camera", "camera", lambda c, t: VideoOptions(camera="side")),
+    _api("huge", "VideoOptions fps", "fps", lambda c, t: VideoOptions(
         fps=1e300).frame_times(10.0)),
-    _api("type", "VideoRenderer options", "options", lambda c, t: render.VideoRenderer(
+    _api("type", "VideoRenderer options", "options", lambda c, t: VideoRenderer(
         c.trajectory, c.vehicle, options={"width": 640})),
-    _api("type", "VideoRenderer trajectory", "trajectory", lambda c, t: render.VideoRenderer(
+    _api("type", "VideoRenderer trajectory", "trajectory", lambda c, t: VideoRenderer(
         "run", c.vehicle)),
-    _api("output", "render_video suffix", "must end in", lambda c, t: render.render_video(
+    _api("output", "render_video suffix", "must end in", lambda c, t: render_video(
         c.trajectory, t / "v.avi", vehicle=c.vehicle)),
-    _api("output", "render_video folder", "output folder", lambda c, t: render.render_video(
+    _api("output", "render_video folder", "output folder", lambda c, t: render_video(
         c.trajectory, t / "file.txt" / "v.mp4", vehicle=c.vehicle)),
     # sweep grids
     _api("json", "expand_grid empty", "grid", lambda c, t: sweep.expand_grid({})),
@@ -921,7 +924,7 @@ API_CASES = [
     _api("missing", "Trajectory.to_csv ''", "must be a non-empty path",
          lambda c, t: c.trajectory.to_csv("")),
     _api("missing", "render_video ''", "video file must be a non-empty path",
-         lambda c, t: render.render_video(c.trajectory, "", vehicle=c.vehicle)),
+         lambda c, t: render_video(c.trajectory, "", vehicle=c.vehicle)),
     _api("missing", "run_paper ''", "output folder must be a non-empty path",
          lambda c, t: report.run_paper("")),
     _api("output", "run_paper under a file", "cannot be created: .*file.txt' is not a folder",
@@ -1152,11 +1155,11 @@ def test_render_interrupted_leaves_no_file(ctx, tmp_path):
 
     before = snapshot(tmp_path)
     with pytest.raises(KeyboardInterrupt):
-        render.render_video(
+        render_video(
             ctx.trajectory,
             tmp_path / "v.mp4",
             vehicle=ctx.vehicle,
-            options=render.VideoOptions(width=64, height=48, speed=1.0, fps=10.0),
+            options=VideoOptions(width=64, height=48, speed=1.0, fps=10.0),
             progress=interrupt,
         )
     assert snapshot(tmp_path) == before
@@ -1170,7 +1173,7 @@ def test_cli_render_interrupted_exits_130_and_leaves_no_file(monkeypatch, workdi
 
         return interrupt
 
-    monkeypatch.setattr(render, "_progress_printer", printer)
+    monkeypatch.setattr(video, "_progress_printer", printer)
     before = snapshot(workdir)
     status, out, err = run_cli(
         [*_VIDEO, "--width", "64", "--height", "48", "--speed", "1", "--fps", "10"], capfd

@@ -23,16 +23,16 @@ from twowheel_mj.analytic import kinematics
 from twowheel_mj.cli import main
 from twowheel_mj.paper import plots, report
 from twowheel_mj.physics.vehicle import Vehicle
-from twowheel_mj.render import video as render
+from twowheel_mj.render.renderer import RenderError, open_renderer
 
 
 @pytest.fixture(scope="module")
 def paper(tmp_path_factory):
     """One quick paper job, with every figure it saved and every run it measured kept aside."""
     try:
-        render.open_renderer(Vehicle.build().model, 32, 32).close()
+        open_renderer(Vehicle.build().model, 32, 32).close()
         videos = True
-    except render.RenderError:
+    except RenderError:
         videos = False
     out = tmp_path_factory.mktemp("paper") / "results"
     figures, cases, paths = {}, [], []

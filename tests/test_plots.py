@@ -51,7 +51,7 @@ def test_importing_plots_neither_loads_the_renderer_nor_chooses_a_gl_backend():
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
     probe = (
         "import os, sys; import twowheel_mj.paper.plots; "
-        "print('twowheel_mj.render.video' in sys.modules, 'MUJOCO_GL' in os.environ)"
+        "print('twowheel_mj.render.renderer' in sys.modules, 'MUJOCO_GL' in os.environ)"
     )
     result = subprocess.run(
         [sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True

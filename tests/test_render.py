@@ -16,9 +16,12 @@ from twowheel_mj.analytic.segments import Program, Segment
 from twowheel_mj.cli import main
 from twowheel_mj.physics.sim import simulate
 from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
-from twowheel_mj.render import video as render
+from twowheel_mj.render.options import VideoOptions
+from twowheel_mj.render.overlay import LEGEND_ENTRIES
+from twowheel_mj.render.renderer import RenderError, VideoRenderer, open_renderer
+from twowheel_mj.render.video import check_video_path, read_video, render_video
 
-SMALL = render.VideoOptions(width=160, height=96, fps=10, speed=4.0, camera="top")
+SMALL = VideoOptions(width=160, height=96, fps=10, speed=4.0, camera="top")
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +33,8 @@ def vehicle():
 def gl(vehicle):
     """Skip the module's GL tests only if no OpenGL backend opens at all."""
     try:
-        render.open_renderer(vehicle.model, 32, 32).close()
-    except render.RenderError as error:
+        open_renderer(vehicle.model, 32, 32).close()
+    except RenderError as error:
         pytest.skip(f"no OpenGL backend loads here: {error}")
 
 
@@ -45,8 +48,9 @@ def drive(vehicle):
 def _backend_in_a_fresh_process(**env):
     """MUJOCO_GL as a new interpreter sees it after importing the renderer (and then mujoco)."""
     code = (
-        "import os, sys; import twowheel_mj.render.video as r; import mujoco; "
-        "print(os.environ.get('MUJOCO_GL', ''), r.gl_backend())"
+        "import os, sys; import twowheel_mj.render.renderer; import mujoco; "
+        "from twowheel_mj.render.gl import gl_backend; "
+        "print(os.environ.get('MUJOCO_GL', ''), gl_backend())"
     )
     clean = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
     done = subprocess.run(
@@ -69,13 +73,13 @@ def test_a_backend_the_user_chose_is_kept():
 def test_frames_are_not_blank_and_show_the_chassis(gl, vehicle, drive):
     program, trajectory = drive
     plain = dataclasses.replace(SMALL, trails=False, overlay=False)
-    with render.VideoRenderer(trajectory, vehicle, program=program, options=plain) as renderer:
+    with VideoRenderer(trajectory, vehicle, program=program, options=plain) as renderer:
         with_vehicle = renderer.frame(0.0).astype(float)
         camera = renderer.top_position
     # The same view with the vehicle moved 100 m away: the empty scene (the top camera held
     # where it was: it would follow the run).
     far = dataclasses.replace(trajectory, pose=trajectory.pose + np.array([100.0, 0.0, 0.0]))
-    with render.VideoRenderer(far, vehicle, options=plain) as renderer:
+    with VideoRenderer(far, vehicle, options=plain) as renderer:
         renderer.top_position = camera
         empty = renderer.frame(0.0).astype(float)
     assert with_vehicle.shape == (96, 160, 3)
@@ -87,9 +91,9 @@ def test_frames_are_not_blank_and_show_the_chassis(gl, vehicle, drive):
 def test_trails_and_overlay_change_the_picture(gl, vehicle, drive):
     program, trajectory = drive
     bare = dataclasses.replace(SMALL, trails=False, overlay=False)
-    with render.VideoRenderer(trajectory, vehicle, program=program, options=bare) as renderer:
+    with VideoRenderer(trajectory, vehicle, program=program, options=bare) as renderer:
         plain = renderer.frame(2.0).astype(float)
-    with render.VideoRenderer(trajectory, vehicle, program=program, options=SMALL) as renderer:
+    with VideoRenderer(trajectory, vehicle, program=program, options=SMALL) as renderer:
         drawn = renderer.frame(2.0).astype(float)
         assert renderer.sample_index(2.0) == len(trajectory) - 1
     assert np.abs(drawn - plain).sum(axis=2).astype(bool).mean() > 0.01
@@ -98,7 +102,7 @@ def test_trails_and_overlay_change_the_picture(gl, vehicle, drive):
 def test_overlay_names_the_motion_type_as_motion_does(gl, vehicle):
     program = Program((Segment(1.0, -1.0, 1.0),), half_width=vehicle.geometry.half_width)
     trajectory = simulate(program, vehicle=vehicle, record_every=50, profile="step")
-    with render.VideoRenderer(trajectory, vehicle, program=program, options=SMALL) as renderer:
+    with VideoRenderer(trajectory, vehicle, program=program, options=SMALL) as renderer:
         lines = renderer.overlay_lines(len(trajectory) - 1)
     assert lines[1] == f"segment 1/1: {MotionType.VI}"  # Type VI (clockwise self-spin)
     assert lines[2] == "V_L = +1.00 m/s   V_R = -1.00 m/s"
@@ -109,16 +113,16 @@ def test_video_reads_back_with_the_expected_frame_count(gl, vehicle, drive, tmp_
     # 2 s at 10 fps, 4x: frames every 0.4 s; the last sample holds the state at 1.998 s (sensors
     # precede integration), so the frames are t = 0, 0.4, ..., 1.6: 5 of them.
     expected = len(SMALL.frame_times(float(trajectory.t[-1])))
-    info = render.render_video(
+    info = render_video(
         trajectory, tmp_path / "turn.mp4", vehicle=vehicle, program=program, options=SMALL
     )
     frames, _ = imageio_ffmpeg.count_frames_and_secs(str(info.path))
     assert info.frames == expected == frames == 5
     # read back as a notebook user would (mediapy.read_video cannot with ffmpeg >= 7)
-    video = render.read_video(info.path)
+    video = read_video(info.path)
     assert video.shape == (5, SMALL.height, SMALL.width, 3) and video.dtype == np.uint8
     assert video.std() > 10  # frames, not a blank
-    gif = render.render_video(trajectory, tmp_path / "turn.gif", vehicle=vehicle, options=SMALL)
+    gif = render_video(trajectory, tmp_path / "turn.gif", vehicle=vehicle, options=SMALL)
     assert gif.path.stat().st_size > 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["turn.gif", "turn.mp4"]
 
@@ -131,7 +135,7 @@ def test_interrupted_render_leaves_no_file(gl, vehicle, drive, tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        render.render_video(
+        render_video(
             trajectory, tmp_path / "cut.mp4", vehicle=vehicle, options=SMALL, progress=interrupt
         )
     assert list(tmp_path.iterdir()) == []
@@ -140,7 +144,7 @@ def test_interrupted_render_leaves_no_file(gl, vehicle, drive, tmp_path):
 def test_path_frames_count_the_segments(gl, vehicle):
     program = stadium(half_width=vehicle.geometry.half_width)
     trajectory = simulate(program, vehicle=vehicle, record_every=25, profile="step")
-    with render.VideoRenderer(trajectory, vehicle, program=program, options=SMALL) as renderer:
+    with VideoRenderer(trajectory, vehicle, program=program, options=SMALL) as renderer:
         assert renderer.frame(30.0).shape == (96, 160, 3)
 
 
@@ -157,21 +161,21 @@ def test_path_frames_count_the_segments(gl, vehicle):
 )
 def test_bad_options_name_the_option(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        render.VideoOptions(**kwargs)
+        VideoOptions(**kwargs)
 
 
 def test_frame_beyond_the_framebuffer_names_width(vehicle):
     with pytest.raises(ValueError, match="width 2000 px exceeds the offscreen framebuffer's 1920"):
-        render.open_renderer(vehicle.model, 2000, 100)
+        open_renderer(vehicle.model, 2000, 100)
     with pytest.raises(ValueError, match="height 1200 px exceeds"):
-        render.open_renderer(vehicle.model, 100, 1200)
+        open_renderer(vehicle.model, 100, 1200)
 
 
 def test_bad_video_path(tmp_path):
     with pytest.raises(ValueError, match="must end in .mp4 or .gif"):
-        render.check_video_path(tmp_path / "x.avi")
+        check_video_path(tmp_path / "x.avi")
     with pytest.raises(ValueError, match="does not exist"):
-        render.check_video_path(tmp_path / "nowhere" / "x.mp4")
+        check_video_path(tmp_path / "nowhere" / "x.mp4")
 
 
 def test_drive_video_from_the_command_line(gl, tmp_path, capsys):
@@ -212,7 +216,7 @@ def small_square():
     return robot, program, simulate(program, vehicle=robot, record_every=25)
 
 
-FRAMED = render.VideoOptions(width=320, height=180, fps=10, speed=4.0, camera="top")
+FRAMED = VideoOptions(width=320, height=180, fps=10, speed=4.0, camera="top")
 
 
 @pytest.fixture(scope="module")
@@ -224,7 +228,7 @@ def square_frames(gl, small_square):
     frames = []
     for trails, overlay in ((False, False), (True, False), (True, True)):
         options = dataclasses.replace(FRAMED, trails=trails, overlay=overlay)
-        with render.VideoRenderer(trajectory, robot, program=program, options=options) as renderer:
+        with VideoRenderer(trajectory, robot, program=program, options=options) as renderer:
             frames.append(renderer.frame(end).astype(int))
     return renderer, *frames
 
@@ -250,17 +254,17 @@ def test_top_view_frames_the_run_and_its_scale_bar_is_true(small_square, square_
     assert true_scale[0] == pytest.approx(true_scale[1], rel=0.02)
     true_scale = float(np.mean(true_scale))
     # The scale bar: a white bar, bottom left, as long as its label says on that scale.
-    left, top, right, bottom = renderer.scale_bar_box()
+    left, top, right, bottom = renderer.overlay.scale_bar_box()
     white = np.all(drawn[top:bottom, left:right] >= 250, axis=2)
     runs = [np.diff(np.flatnonzero(np.diff(np.r_[0, row, 0]))).max(initial=0) for row in white]
     bar_px = max(runs[len(runs) // 2 :])  # the bar's rows: the lower half of the box
-    assert bar_px == renderer.scale_bar_pixels()
-    assert renderer.scale_bar_metres() == 1.0  # 1, 2 or 5 x 10^k m: 20% of the 5 m across
+    assert bar_px == renderer.overlay.scale_bar_pixels()
+    assert renderer.overlay.scale_bar_metres() == 1.0  # 1, 2 or 5 x 10^k m: 20% of the 5 m across
     # 3%: a pixel of the 63 px bar is 1.6%, and the trails' ends as much again.
-    assert bar_px * true_scale == pytest.approx(renderer.scale_bar_metres(), rel=0.03)
+    assert bar_px * true_scale == pytest.approx(renderer.overlay.scale_bar_metres(), rel=0.03)
     # The track camera's perspective has no one scale: no bar.
-    with render.VideoRenderer(trajectory, robot, options=SMALL_TRACK) as tracking:
-        assert tracking.scale_bar_box() is None and tracking.metres_per_pixel is None
+    with VideoRenderer(trajectory, robot, options=SMALL_TRACK) as tracking:
+        assert tracking.overlay.scale_bar_box() is None and tracking.metres_per_pixel is None
 
 
 SMALL_TRACK = dataclasses.replace(SMALL, camera="track")
@@ -268,16 +272,16 @@ SMALL_TRACK = dataclasses.replace(SMALL, camera="track")
 
 def test_frames_carry_a_legend_of_the_trails_in_their_patterns(square_frames):
     renderer, plain, _, drawn = square_frames
-    assert [label for label, _, _ in render.LEGEND_ENTRIES] == [
+    assert [label for label, _, _ in LEGEND_ENTRIES] == [
         "P", "right wheel", "left wheel", "plan of P"
     ]  # fmt: skip
-    left, top, right, bottom = renderer.legend_box()
+    left, top, right, bottom = renderer.overlay.legend_box()
     box = drawn[top:bottom, left:right]
     # The box is darkened over the scene and written on: measured 99.9% of its pixels changed.
     assert np.abs(box - plain[top:bottom, left:right]).sum(axis=2).astype(bool).mean() > 0.9
     # Each entry's sample line, in its trail's pattern: P solid, the wheels broken (dashed,
     # dash-dot), the plan faint. The sample lines are the rows of grey runs left of the text.
-    size = renderer._font_size()
+    size = renderer.overlay.font_size()
     samples = box[:, 6 : 6 + 3 * size]
     # Lit: brighter than the darkened floor (at most 89 of 255, measured) and than nothing the
     # faint plan line is not (114): 100 splits the gap. A sample line lights 64-100% of its row
@@ -285,7 +289,7 @@ def test_frames_carry_a_legend_of_the_trails_in_their_patterns(square_frames):
     lit = samples.max(axis=2) > 100
     lines = [row for row in range(len(lit)) if lit[row].mean() > 0.3]
     groups = np.split(np.array(lines), np.flatnonzero(np.diff(lines) > 1) + 1)
-    assert len(groups) == len(render.LEGEND_ENTRIES)
+    assert len(groups) == len(LEGEND_ENTRIES)
     middle = [lit[int(np.median(g))] for g in groups]
     breaks = [int(np.sum(np.diff(row.astype(int)) != 0)) for row in middle]
     assert breaks[0] == 0 and breaks[3] == 0 and breaks[1] > 0 and breaks[2] > 0, breaks

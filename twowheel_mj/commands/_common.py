@@ -131,7 +131,7 @@ def check_outputs(args: argparse.Namespace, vehicle) -> None:
       ValueError: one line naming the option's value.
     """
     from twowheel_mj.commands._video import video_options
-    from twowheel_mj.render.video import check_frame_size
+    from twowheel_mj.render.renderer import check_frame_size
     from twowheel_mj.utils.outputs import check_output_file
 
     options = video_options(args)

@@ -1,7 +1,7 @@
 """``--video FILE`` and the render options, shared by the subcommands that produce a Trajectory.
 
-The options become a `twowheel_mj.render.video.VideoOptions` here, so the renderer itself never sees an
-``argparse.Namespace``.
+The options become a `twowheel_mj.render.options.VideoOptions` here, so the renderer itself never
+sees an ``argparse.Namespace``.
 """
 
 from __future__ import annotations
@@ -10,13 +10,8 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
-from twowheel_mj.render.video import (
-    CAMERAS,
-    VideoInfo,
-    VideoOptions,
-    check_video_path,
-    render_video,
-)
+from twowheel_mj.render.options import CAMERAS, VideoOptions
+from twowheel_mj.render.video import VideoInfo, check_video_path, render_video
 
 if TYPE_CHECKING:  # vehicle imports mujoco: not at CLI start
     from twowheel_mj.analytic.segments import Program

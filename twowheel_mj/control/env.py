@@ -3,10 +3,10 @@
 The task: drive the MuJoCo vehicle along the reference of a `Program` (default the paper's
 stadium) by choosing, every control period, the wheel speeds (``action="wheels"``) or a body
 twist (``action="twist"``). The reference is the program under the default motion profile
-(`twowheel_mj.analytic.profiles`: acceleration-limited ramps that stop between segments), the path a
-torque-limited vehicle can follow; its no-slip kinematics (eqs. 5-7) give the pose and the
-feed-forward twist at every instant. The physics is `twowheel_mj.control.stepper.Stepper`: the project's
-stepping core, servo model and fault checks.
+(`twowheel_mj.analytic.profiles`: acceleration-limited ramps that stop between segments), the path
+a torque-limited vehicle can follow; its no-slip kinematics (eqs. 5-7) give the pose and the
+feed-forward twist at every instant. The physics is `twowheel_mj.control.stepper.Stepper`: the
+project's stepping core, servo model and fault checks.
 
 Registration: importing `twowheel_mj` registers the id when gymnasium is already imported, and
 importing this module always does; ``gymnasium.make("twowheel_mj:twowheel_mj/Track-v0")``
@@ -75,7 +75,7 @@ from twowheel_mj.analytic.segments import Program
 from twowheel_mj.control.stepper import Stepper
 from twowheel_mj.physics.sim import check_program
 from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
-from twowheel_mj.render.video import check_frame_size
+from twowheel_mj.render.renderer import check_frame_size
 from twowheel_mj.utils.inputs import choice, finite_number
 
 __all__ = ["ENV_ID", "TrackEnv", "register"]
@@ -342,7 +342,7 @@ class TrackEnv(gymnasium.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from twowheel_mj.render.video import open_renderer
+        from twowheel_mj.render.renderer import open_renderer
 
         if self._renderer is None:
             self._renderer = open_renderer(self._stepper.vehicle.model, self.width, self.height)

@@ -31,7 +31,8 @@ from twowheel_mj.paper import plots
 from twowheel_mj.paper.beside_paper import SLIDE_REL, beside_the_paper, cases_shown, path_shown
 from twowheel_mj.physics import analysis
 from twowheel_mj.physics.trajectory import Trajectory
-from twowheel_mj.render import video as render
+from twowheel_mj.render.options import VideoOptions
+from twowheel_mj.render.video import render_video
 from twowheel_mj.utils import outputs
 
 __all__ = [
@@ -58,10 +59,10 @@ MAX_CASE_TIME = 24.0
 STRAIGHT_TIME = 10.0
 """Duration of straight, halt and Figs 8-12 cases (s)."""
 
-PATH_VIDEO = render.VideoOptions(width=640, height=360, fps=20, speed=4.0, camera="top")
+PATH_VIDEO = VideoOptions(width=640, height=360, fps=20, speed=4.0, camera="top")
 """Videos of the built-in paths: the whole path in view (top camera), 4x time-lapse."""
 
-QUICK_VIDEO = render.VideoOptions(width=320, height=180, fps=8, speed=12.0, camera="top")
+QUICK_VIDEO = VideoOptions(width=320, height=180, fps=8, speed=12.0, camera="top")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -533,7 +534,7 @@ def _write_paper(
         video = None
         if videos and result.trajectory is not None:
             video = folder / f"{name}.mp4"
-            render.render_video(
+            render_video(
                 result.trajectory,
                 video,
                 vehicle=vehicle,

@@ -1,7 +1,10 @@
 """Pictures of the physics: offscreen frames and videos of a run, and the colours they share.
 
 Holds `gl` (which OpenGL backend MuJoCo renders with, chosen before its first import), `palette`
-(segment colours, the same in videos and figures) and the video renderer.
+(segment colours, the same in videos and figures), `options` (`VideoOptions`: how a run becomes a
+video), `trails` (the trails' line geometry), `overlay` (the text box, legend and scale bar drawn
+over a frame), `renderer` (`VideoRenderer`: the frames) and `video` (writing and reading video
+files).
 
 May import: `twowheel_mj.utils`, `twowheel_mj.analytic`, `twowheel_mj.physics`.
 """

@@ -16,7 +16,8 @@ Two MuJoCo behaviours are worked around here:
 
 To drop this module: require callers to set ``MUJOCO_GL`` themselves (tests/conftest.py already
 does), or wait for MuJoCo to choose a headless backend when GLFW has no display; then
-`twowheel_mj.render.video` needs neither function and `gl_backend` is ``os.environ["MUJOCO_GL"]``.
+`twowheel_mj.render.renderer` needs neither function and `gl_backend` is
+``os.environ["MUJOCO_GL"]``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Segment colours, the same in videos (`twowheel_mj.render.video`) and figures (`twowheel_mj.paper.plots`).
+"""Segment colours, the same in the videos' trails and in the figures (`twowheel_mj.paper.plots`).
 
 Plain data and no imports beyond the standard library, so a module that only needs a colour does
 not load the renderer (or choose an OpenGL backend).
