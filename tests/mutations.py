@@ -112,7 +112,7 @@ MUTATIONS = (
     ),
     _one(
         "report-prints-analytic-as-measured", "twowheel_mj/paper/report.py",
-        "_num(steady.yaw_rate_measured),", "_num(steady.yaw_rate_analytic),",
+        "number_text(steady.yaw_rate_measured),", "number_text(steady.yaw_rate_analytic),",
         "tests/test_paper.py::test_report_rows_are_the_measurements_of_their_own_runs",
     ),
     _one(

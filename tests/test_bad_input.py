@@ -72,7 +72,7 @@ from twowheel_mj.control import calibration
 from twowheel_mj.control.closed_loop import simulate_closed_loop
 from twowheel_mj.control.odometry import OdometryParams
 from twowheel_mj.control.stepper import Stepper
-from twowheel_mj.paper import report
+from twowheel_mj.paper import job
 from twowheel_mj.physics.sim import SimulationError, simulate
 from twowheel_mj.physics.vehicle import Vehicle, VehicleParams
 from twowheel_mj.render import video
@@ -926,9 +926,9 @@ API_CASES = [
     _api("missing", "render_video ''", "video file must be a non-empty path",
          lambda c, t: render_video(c.trajectory, "", vehicle=c.vehicle)),
     _api("missing", "run_paper ''", "output folder must be a non-empty path",
-         lambda c, t: report.run_paper("")),
+         lambda c, t: job.run_paper("")),
     _api("output", "run_paper under a file", "cannot be created: .*file.txt' is not a folder",
-         lambda c, t: report.run_paper(t / "file.txt" / "out")),
+         lambda c, t: job.run_paper(t / "file.txt" / "out")),
     _api("missing", "Trajectory.from_npz", "nowhere", lambda c, t: type(c.trajectory).from_npz(
         t / "nowhere.npz")),
     _api("missing", "Trajectory.from_csv", "nowhere", lambda c, t: type(c.trajectory).from_csv(

@@ -20,8 +20,9 @@ from figure_checks import (
 )
 
 from twowheel_mj.analytic import kinematics
+from twowheel_mj.analytic.motion import MotionType, classify
 from twowheel_mj.cli import main
-from twowheel_mj.paper import plots, report
+from twowheel_mj.paper import job, plots, runs
 from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.render.renderer import RenderError, open_renderer
 
@@ -36,7 +37,7 @@ def paper(tmp_path_factory):
         videos = False
     out = tmp_path_factory.mktemp("paper") / "results"
     figures, cases, paths = {}, [], []
-    save, run_case, run_path = plots.save, report.run_case, report.run_path
+    save, run_case, run_path = plots.save, runs.run_case, runs.run_path
 
     def keep_figure(figure, path):
         figures[str(path).rsplit("/", 1)[-1]] = figure
@@ -52,8 +53,8 @@ def paper(tmp_path_factory):
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(plots, "save", keep_figure)
-        patch.setattr(report, "run_case", keep_case)
-        patch.setattr(report, "run_path", keep_path)
+        patch.setattr(job, "run_case", keep_case)
+        patch.setattr(job, "run_path", keep_path)
         argv = ["paper", "--quick", "--out", str(out)] + ([] if videos else ["--no-video"])
         with contextlib.redirect_stdout(io.StringIO()) as printed:
             status = main(argv)
@@ -193,7 +194,7 @@ def test_fig14_marks_every_case_and_fig18_draws_every_sample(paper):
 
 def test_a_case_the_physics_cannot_finish_is_reported_not_raised():
     vehicle = Vehicle.build()
-    result = report.run_case(vehicle, 10.0, 5.0, 8.0, experiment="Fig. 2")
+    result = runs.run_case(vehicle, 10.0, 5.0, 8.0, experiment="Fig. 2")
     assert result.run.physics is None and "left the ground" in result.run.error
     assert result.lateral_accel > vehicle.geometry.lateral_accel_limit
 
@@ -314,8 +315,8 @@ def test_report_sets_every_figure_beside_the_papers_description(paper):
     # it where sliding changed it, and the closed form's omega where the measured is 5% off.
     for result in paper["cases"]:
         run = result.run
-        planned = report.classify(run.v_left, run.v_right)
-        shown = report.MotionType(result.measured_type).roman
+        planned = classify(run.v_left, run.v_right)
+        shown = MotionType(result.measured_type).roman
         head = f"({run.v_left:g}, {run.v_right:g}) type {shown}"
         if result.measured_type != planned.value:
             head += f" (planned {planned.roman})"
@@ -323,9 +324,7 @@ def test_report_sets_every_figure_beside_the_papers_description(paper):
         assert owners, head
         steady = result.steady
         closed_form = steady.yaw_rate_analytic
-        off = (
-            closed_form != 0 and abs(steady.yaw_rate_measured / closed_form - 1) > report.SLIDE_REL
-        )
+        off = closed_form != 0 and abs(steady.yaw_rate_measured / closed_form - 1) > runs.SLIDE_REL
         assert off == (f"(closed form {closed_form:.3g})" in owners[0]), head
     sliding = lines["fig09_vl7.5.png"]
     assert "closed form" in sliding.split(" Ours: ")[1].split(" Where")[0]

@@ -236,7 +236,7 @@ def test_xy_panels_show_the_direction_and_each_reference_in_its_lines_style(runs
 def test_fig14_hides_no_case_of_the_full_job():
     # Every case `twowheel-mj paper` marks (not only the quick job's): a legend inside the axes
     # hid the cases at V_R = -5 m/s, and the region labels sat on (V_R, V_L) = (+-5, 0).
-    from twowheel_mj.paper.report import experiments
+    from twowheel_mj.paper.experiments import experiments
 
     cases = {case for experiment in experiments() for case in experiment.cases}
     # The map's view is +-8 m/s; V_L = 10 (Fig. 2's fastest turn) stops on a lifted wheel: no type.

@@ -2,7 +2,7 @@
 
 Writes the figures (PNG), a video of each built-in path and ``report.md`` (physics against the
 closed form, per case and per path) into ``--out`` (default ``results/``), with a progress line
-per experiment. See `twowheel_mj.paper.report`.
+per experiment. See `twowheel_mj.paper.job`.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj.render.gl import select_gl_backend
 
     select_gl_backend()  # the videos need MUJOCO_GL chosen before mujoco's first import
-    from twowheel_mj.paper.report import run_paper
+    from twowheel_mj.paper.job import run_paper
     from twowheel_mj.utils.outputs import check_output_folder
 
     check_output_folder(args.out, what="--out")  # a bad --out fails before anything runs

@@ -1,7 +1,10 @@
 """What a reader of the paper sees: its experiments run in physics, as figures and a report.
 
-Holds the paper's experiments and their runs, `plots` (the figures redrawn from simulation),
-the report's text, and the paper's own Section IV descriptions beside what ours measured.
+Holds `experiments` (the figures of Section IV.A and their cases), `runs` (each case and path run
+in physics and measured: `CaseResult`, `PathResult`), `plots` (the figures redrawn from
+simulation), `captions` (the figures' captions, from the runs they draw), `beside_paper` (the
+paper's own Section IV descriptions beside what ours measured), `report` (``report.md``'s text)
+and `job` (`run_paper`: all of it written into one folder).
 
 May import: every layer below it (`utils`, `analytic`, `physics`, `render`, `control`, `study`);
 only the commands import it.

@@ -15,15 +15,10 @@ from typing import TYPE_CHECKING
 
 from twowheel_mj.analytic.motion import MotionType, classify
 
-SLIDE_REL = 0.05
-"""A case slides when its measured omega is off the closed form's by more than 5% (captions
-say so, and ours names the closed form's beside it): 70x the no-slip regime's worst (0.07%,
-test_paper), well below the sliding cases' 10% and more (Figs 8-9, R = -0.36 m)."""
-
 if TYPE_CHECKING:
-    from twowheel_mj.paper.report import CaseResult, PathResult
+    from twowheel_mj.paper.runs import CaseResult, PathResult
 
-__all__ = ["PAPER_SAYS", "SLIDE_REL", "beside_the_paper", "cases_shown", "path_shown"]
+__all__ = ["PAPER_SAYS", "beside_the_paper", "cases_shown", "path_shown"]
 
 PAPER_SAYS: dict[str, tuple[str, str]] = {
     "fig02": (
