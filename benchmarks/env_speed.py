@@ -9,8 +9,8 @@ one process, min over the repeats of the time per control period:
   command changes every period, recording every period: what `simulate` pays for the same
   commands (settling excluded);
 - bare mj_step: ``mj_step(model, data, nstep=10)`` alone, no servo model, recording or checks;
-- stepper: `twowheel_mj.control.stepper.Stepper.step` (commands checked, sample and fault check every
-  period, an `Observation` built);
+- stepper: `twowheel_mj.control.stepper.Stepper.step` (commands checked, sample and fault check
+  every period, an `Observation` built);
 - env: `twowheel_mj.control.env.TrackEnv.step` (the above plus the reference, observation vector,
   reward), and through ``gymnasium.make`` (its order-enforcing and checking wrappers).
 

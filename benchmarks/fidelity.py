@@ -5,7 +5,8 @@ Run:  python benchmarks/fidelity.py [--markdown]
 Cases are the paper's (L = 1.8 m): Fig. 2 (V_R = 5 m/s, several V_L), Figs. 3/4/6 (V_L = 0, 2,
 -2 with several V_R, heading pi/2), Figs. 8-12 (the summary items' examples). Each runs one
 constant-speed segment; radius, yaw rate and centre speed are measured after the start
-transient (twowheel_mj.physics.analysis.steady_state). A case is in the no-slip regime when its lateral
+transient (twowheel_mj.physics.analysis.steady_state). A case is in the no-slip regime when its
+lateral
 acceleration V_P^2/|R| is below half the friction limit mu g (1 - f_c); the targets apply there.
 Then spins, halt, straight, and the two paper paths open loop.
 """

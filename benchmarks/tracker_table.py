@@ -16,8 +16,8 @@ mu = 0.3 with the ramps planned for mu = 1 (the floor is slipperier than the pla
 
 Rows: open loop (ramp, step), the closed-loop segment ends of benchmarks/closed_loop_table.py
 (ramp, step, step with a 0.2 s stop lead and a heading hold k = 2 1/s; judged by odometry or
-truth), and the Kanayama tracker (`twowheel_mj.control.tracker.track`, default gains) fed the true pose
-or its odometry, at its default 10 ms control period and at 20 ms, and fed the true pose at
+truth), and the Kanayama tracker (`twowheel_mj.control.tracker.track`, default gains) fed the true
+pose or its odometry, at its default 10 ms control period and at 20 ms, and fed the true pose at
 4 ms. Odometry is nominal (the vehicle built as designed), so its only errors are slip. The
 open-loop and segment-end runs are sampled every 10 ms, the tracker every control period.
 

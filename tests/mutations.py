@@ -112,11 +112,11 @@ MUTATIONS = (
     ),
     _one(
         "report-prints-analytic-as-measured", "twowheel_mj/paper/report.py",
-        "_num(steady.yaw_rate_measured),", "_num(steady.yaw_rate_analytic),",
+        "number_text(steady.yaw_rate_measured),", "number_text(steady.yaw_rate_analytic),",
         "tests/test_paper.py::test_report_rows_are_the_measurements_of_their_own_runs",
     ),
     _one(
-        "render-chooses-no-backend", "twowheel_mj/render/video.py",
+        "render-chooses-no-backend", "twowheel_mj/render/renderer.py",
         "\nselect_gl_backend()  # before anything", "\npass  # before anything",
         "tests/test_render.py::test_the_renderer_chooses_a_headless_backend_before_mujoco_loads",
     ),

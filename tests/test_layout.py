@@ -177,8 +177,9 @@ def test_a_planted_circle_is_found(planted):
 def test_a_planted_type_only_circle_is_found(planted):
     """A circle through ``TYPE_CHECKING`` (the kind issue 19 found twice) counts too."""
     store = planted / "study" / "sweep_store.py"
+    planted_import = "    from twowheel_mj.study.sweep import run_sweep  # noqa: F401\n"
     store.write_text(store.read_text() + "\nfrom typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n"
-                     "    from twowheel_mj.study.sweep import run_sweep  # noqa: F401\n")  # fmt: skip
+                     + planted_import)  # fmt: skip
     assert any("twowheel_mj.study.sweep_store" in c for c in circles(import_graph(planted)))
 
 

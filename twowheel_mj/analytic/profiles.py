@@ -28,7 +28,8 @@ Transitions between segments (ramp profile):
   kept, so a straight keeps its length and a turn its angle, but the path cuts corners.
 
 Starts: ``"rest"`` ramps the first segment up from rest; ``"at-speed"`` starts the vehicle in the
-first segment's steady motion (`twowheel_mj.physics.engines.SingleEngine.set_motion`), with no ramp-up.
+first segment's steady motion (`twowheel_mj.physics.engines.SingleEngine.set_motion`), with no
+ramp-up.
 Ends: ``"rest"`` ramps the last segment down to rest; ``"at-speed"`` ends the run while it still
 holds its speeds (a single drive, as the paper's simulations), so nothing brakes.
 
@@ -40,7 +41,8 @@ reaches at most A at the faster wheel), while ROS' bounds alone allow a wheel up
 The jerk limits (``max_jerk``) have no counterpart here: ramps are linear.
 
 The physics is compared with the kinematics of the command actually sent: the per-step
-staircase `schedule` returns, composed exactly by `twowheel_mj.analytic.kinematics.integrate_pieces`.
+staircase `schedule` returns, composed exactly by
+`twowheel_mj.analytic.kinematics.integrate_pieces`.
 `CommandProfile.pose` is the continuous form (closed form in tau for ratio-preserving pieces,
 Gauss-Legendre quadrature for blends); the two agree to O(dt^2) at every step boundary. A run
 that ends at speed ends on the last whole step: its last sample trails `pose(duration)` by up

@@ -28,8 +28,8 @@ PAPER_HALF_WIDTH = 1.8
 MAX_SAMPLES = 2 * 10**6
 """Most samples `Program.sample` makes: about 0.4 GB at its peak and 2-3 s (10^7 samples
 measured 1.9 GB and 12 s, with the pose's temporaries). Videos sample the plan at 0.05 s, so a
-day-long program (`twowheel_mj.analytic.programs.MAX_PROGRAM_DURATION`) is 1.7e6 samples; dt = 1e-12 s
-would have asked for 10^12 and run out of memory."""
+day-long program (`twowheel_mj.analytic.programs.MAX_PROGRAM_DURATION`) is 1.7e6 samples; dt =
+1e-12 s would have asked for 10^12 and run out of memory."""
 
 
 @dataclasses.dataclass(frozen=True)

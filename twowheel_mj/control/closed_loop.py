@@ -24,7 +24,8 @@ commanded rate (|V_P| or |omega|) times ``stop_lead`` reaches the target. 0 (def
 target itself. An `Arrive` takes no lead (its tolerance plays that role).
 
 Each condition is judged either from the robot's wheel odometry (``judge="odometry"``: what a
-robot knows, `twowheel_mj.control.odometry`) or from the simulator's ground truth (``judge="truth"``: an
+robot knows, `twowheel_mj.control.odometry`) or from the simulator's ground truth
+(``judge="truth"``: an
 oracle, for comparison). The wheel speeds stay the segment's constant (V_L, V_R) - the paper's
 controller - unless ``heading_gain`` is set: then a straight (V_L = V_R) holds its planned
 heading theta* by the proportional correction

@@ -55,13 +55,14 @@ half of what friction holds, so at 20 ms the peak reaches the limit and on mu = 
 slip at every jump (the stadium's odometry drifted 0.11 m from the truth at 20 ms, 0.014 m at
 10 ms and at 4 ms; docs/tracking.md).
 
-Reference. `track` follows a program's ramp profile (`twowheel_mj.analytic.profiles`): ratio-preserving
+Reference. `track` follows a program's ramp profile (`twowheel_mj.analytic.profiles`):
+ratio-preserving
 ramps, so its kinematics are exact and, below the acceleration limit, feasible for the servos.
 A step profile's reference is not (a wheel cannot jump to its speed), so it is not offered.
 
 Pose. ``pose_source="truth"`` feeds the law the simulator's pose of P (the observation's);
-``"odometry"`` the robot's dead reckoning from its encoders (`twowheel_mj.control.odometry`), which is
-what a robot has: it drifts with slip, and the tracker follows the drifted pose.
+``"odometry"`` the robot's dead reckoning from its encoders (`twowheel_mj.control.odometry`),
+which is what a robot has: it drifts with slip, and the tracker follows the drifted pose.
 
 Metrics (`TrackingRun`): closure error (final vs planned final position of P, m, as
 `twowheel_mj.physics.analysis.closure_error`), worst path deviation (`path_deviation`: the largest

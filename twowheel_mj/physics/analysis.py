@@ -45,7 +45,8 @@ SETTLED_REL, SETTLED_ABS = 0.01, 0.01
 class CaseRun:
     """One constant-speed case: the commands, the closed form, what the physics did.
 
-    What the case figures of `twowheel_mj.paper.plots` draw and `twowheel_mj.paper.report` tabulates.
+    What the case figures of `twowheel_mj.paper.plots` draw and `twowheel_mj.paper.report`
+    tabulates.
 
     Attributes:
       v_left, v_right: the commanded wheel speeds V_L, V_R (m/s).

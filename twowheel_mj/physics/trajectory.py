@@ -11,11 +11,7 @@ import numpy as np
 from twowheel_mj.analytic.segments import PoseColumns
 from twowheel_mj.utils.outputs import atomic_write
 
-# atomic_write is re-exported: sweep.py imports it from here.
-__all__ = [
-    "CSV_COLUMNS", "META_COLUMNS", "ODOMETRY_COLUMNS", "REFERENCE_COLUMNS", "Trajectory",
-    "atomic_write",
-]  # fmt: skip
+__all__ = ["CSV_COLUMNS", "META_COLUMNS", "ODOMETRY_COLUMNS", "REFERENCE_COLUMNS", "Trajectory"]
 
 # First columns fixed by the CSV contract; the rest follow in this order.
 CSV_COLUMNS = (

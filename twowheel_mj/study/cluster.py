@@ -1,4 +1,5 @@
-"""Sweep chunks on a Dask cluster: where `twowheel_mj.study.sweep.run_sweep` sends them with ``cluster=``.
+"""Sweep chunks on a Dask cluster: where `twowheel_mj.study.sweep.run_sweep` sends them with
+``cluster=``.
 
 A cluster is named as ``"local:N"`` (a `distributed.LocalCluster` of N single-threaded worker
 processes on this machine, made and closed here), ``"tcp://HOST:PORT"`` (a running scheduler,

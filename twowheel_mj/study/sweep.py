@@ -1,6 +1,7 @@
 """Parameter sweeps as a table: one row of slip metrics per batched constant-speed run.
 
-`run_sweep` expands a grid (`twowheel_mj.study.grid`), runs its cases batched (`twowheel_mj.study.batch`,
+`run_sweep` expands a grid (`twowheel_mj.study.grid`), runs its cases batched
+(`twowheel_mj.study.batch`,
 bit-for-bit the serial runner's trajectories) and reduces each run to one row of `slip.measure`
 metrics beside its parameters: a tidy `SweepResult`, saved as CSV or Parquet. A stopped run
 keeps its row, with its status and time.
@@ -20,13 +21,11 @@ import hashlib
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from twowheel_mj.physics.params import VehicleParams
-from twowheel_mj.physics.trajectory import atomic_write
 from twowheel_mj.study import slip
 from twowheel_mj.study.batch import (
     DEFAULT_RECORD_EVERY,
@@ -39,7 +38,7 @@ from twowheel_mj.study.batch import (
 )
 from twowheel_mj.study.grid import DEFAULT_DURATION, DRIVE_AXES, Case, expand_grid
 from twowheel_mj.study.sweep_result import SweepResult
-from twowheel_mj.study.sweep_store import KEY_COLUMN, SweepStore, csv_text
+from twowheel_mj.study.sweep_store import KEY_COLUMN, SweepStore
 from twowheel_mj.utils.inputs import integer
 
 __all__ = [
@@ -288,7 +287,8 @@ def run_sweep(
         (`twowheel_mj.study.cluster`; needs ``pip install 'twowheel-mj[cluster]'``).
       chunk_size: cases per chunk (default `MAX_BATCH` here, `cluster.CLUSTER_CHUNK` on a
         cluster): the grain of writing, of resuming and of work on a cluster.
-      output: a ``.csv`` or ``.parquet`` file written chunk by chunk (`twowheel_mj.study.sweep_store`).
+      output: a ``.csv`` or ``.parquet`` file written chunk by chunk
+        (`twowheel_mj.study.sweep_store`).
       resume: keep the rows already in ``output`` and run only the cases missing there.
 
     Returns:
