@@ -30,8 +30,9 @@ from matplotlib.lines import Line2D
 from twowheel_mj.analytic.motion import MotionType, classify, classify_array
 from twowheel_mj.analytic.segments import Program
 from twowheel_mj.physics.analysis import CaseRun
-from twowheel_mj.physics.trajectory import Trajectory, atomic_write
+from twowheel_mj.physics.trajectory import Trajectory
 from twowheel_mj.render.palette import segment_rgba
+from twowheel_mj.utils.outputs import atomic_write
 
 __all__ = [
     "case_responses",
