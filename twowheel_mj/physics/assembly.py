@@ -59,6 +59,7 @@ def build_trajectory(
             [column("left_wheel_touch"), column("right_wheel_touch"), column("caster_touch")]
         ),
         lift=wheel_z - rest_height,
+        sliding=_sliding_of(recording, sim, end),
         wheel_radius=vehicle.geometry.wheel_radius,
         half_width=vehicle.geometry.half_width,
         timestep=recording.timestep,
@@ -71,6 +72,15 @@ def build_trajectory(
             timestep=recording.timestep,
         ),  # fmt: skip
     )
+
+
+def _sliding_of(recording: Recording, sim: int | None, end: int) -> np.ndarray | None:
+    """The recording's sliding flags of simulation ``sim`` (or of the single run), first ``end``
+    samples."""
+    sliding = recording.sliding
+    if sliding is None:
+        return None
+    return np.ascontiguousarray(sliding[:end] if sim is None else sliding[:end, sim])
 
 
 def command_kinematics(

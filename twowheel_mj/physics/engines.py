@@ -7,6 +7,7 @@ through `ServoFeedforward`, step in C and check the samples the loop hands them.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable, Sequence
 
@@ -24,6 +25,7 @@ from twowheel_mj.physics.faults import (
     raise_on_warning,
 )
 from twowheel_mj.physics.feedforward import ServoFeedforward
+from twowheel_mj.physics.slide_friction import SlideFriction
 from twowheel_mj.physics.vehicle import Vehicle, place, upright_of, yaw_of
 
 __all__ = [
@@ -59,6 +61,10 @@ class SingleEngine:
         self._servo = ServoFeedforward(vehicle, enabled=vehicle.params.servo_feedforward)
         self.sensordata = self.data.sensordata
         self.active = True
+        self.steps_run = 0
+        self.slide = None
+        if vehicle.params.slide_model == "coulomb":
+            self.slide = SlideFriction(vehicle, [self.model])
 
     def settle(self, pose0: tuple[float, float, float]) -> None:
         """P at ``pose0`` (x m, y m, theta rad), `SETTLE_TIME` at rest, time 0, sensors fresh.
@@ -66,12 +72,15 @@ class SingleEngine:
         The wheels start exactly touching the floor; the soft contacts sink to equilibrium.
         """
         model, data = self.model, self.data
+        if self.slide is not None:
+            self.slide.reset()
         place(data.qpos, self.vehicle.index.root_qpos_adr, pose0)
         mujoco.mj_forward(model, data)
         mujoco.mj_step(model, data, nstep=max(1, int(round(SETTLE_TIME / model.opt.timestep))))
         raise_on_warning(data, time=0.0, segment=0)
         data.time = 0.0
         mujoco.mj_forward(model, data)
+        self.steps_run = 0
         self._faults.rest_height = self.sensordata[self._faults.lift_index].copy()
 
     def set_motion(self, v_left: float, v_right: float) -> None:
@@ -106,7 +115,24 @@ class SingleEngine:
             self.data.ctrl[self._motors] = ctrl
 
     def step(self, nstep: int) -> None:
-        mujoco.mj_step(self.model, self.data, nstep=nstep)
+        """``nstep`` physics steps: in C while every wheel grips, one at a time while a wheel
+        slides (its Coulomb force is set before each step, `SlideFriction`)."""
+        model, data, slide = self.model, self.data, self.slide
+        if slide is None:
+            mujoco.mj_step(model, data, nstep=nstep)
+            self.steps_run += nstep
+            return
+        qpos, qvel, wheels = data.qpos[None], data.qvel[None], slide.bodies
+        while nstep:
+            n = nstep
+            if slide.sliding.any():
+                data.xfrc_applied[wheels] = slide.forces(qpos, qvel, self.sensordata[None])[0]
+                n = 1
+            mujoco.mj_step(model, data, nstep=n)
+            self.steps_run += n
+            nstep -= n
+            if slide.update(self.steps_run, qpos, qvel).size and not slide.sliding.any():
+                data.xfrc_applied[wheels] = 0.0
 
     def fine(self, row: np.ndarray) -> bool:
         """True when no warning was counted and ``row`` is upright, both wheels down (cheap)."""
@@ -156,7 +182,15 @@ class BatchEngine:
         self.model = first.model
         self.nsim = len(vehicles)
         self.batch = mjbatch.Batch(first.model, self.nsim, nthread)
-        self.batch.set_models([v.model for v in vehicles])
+        self.slide = None
+        models = [v.model for v in vehicles]
+        coulomb = np.array([v.params.slide_model == "coulomb" for v in vehicles])
+        if coulomb.any():  # each simulation switches its own wheels' contact: its own model
+            models = [copy.copy(model) for model in models]
+            self.slide = SlideFriction(first, models, enabled=coulomb)
+        self.batch.set_models(models)
+        self._qpos, self._qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
+        self._xfrc = self.batch.bind("xfrc_applied")
         # Derived fields must be bound before the calls that fill them.
         self.sensordata = self.batch.bind("sensordata")
         self._ctrl = self.batch.bind("ctrl")
@@ -182,8 +216,12 @@ class BatchEngine:
                 self.n_recorded[sim] = self._samples
         self.active = bool(self.alive.any())
 
-    def _call(self, method: Callable[..., None], time: float, **kwargs) -> None:
-        ids = np.flatnonzero(self.alive).astype(np.int32)
+    def _call(
+        self, method: Callable[..., None], time: float, among: np.ndarray | None = None, **kwargs
+    ) -> None:
+        """``method`` on the live simulations (of ``among``, a mask, when given)."""
+        live = self.alive if among is None else self.alive & among
+        ids = np.flatnonzero(live).astype(np.int32)
         if ids.size == 0:
             return
         try:
@@ -205,6 +243,9 @@ class BatchEngine:
     def settle(self, poses: Sequence[tuple[float, float, float]]) -> None:
         """As `SingleEngine.settle`, each simulation at its own pose."""
         batch = self.batch
+        if self.slide is not None:
+            self.slide.reset()
+            self.batch.set_models(self.slide.models)
         batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
         qpos = batch.bind("qpos")
         root = self.vehicle.index.root_qpos_adr
@@ -215,6 +256,7 @@ class BatchEngine:
         self._check_state(0.0)
         batch.bind("time")[:] = 0.0
         self._call(batch.forward, 0.0)
+        self._step = 0
         self._samples = 1  # the settled state is the first sample
 
     @property
@@ -229,10 +271,42 @@ class BatchEngine:
         self._ctrl[:, self._motors] = [servo(c, a) for servo, c, a in sims]
 
     def step(self, nstep: int) -> None:
-        self._call(self.batch.step, (self._step + nstep) * self._dt, nstep=nstep)
+        """``nstep`` physics steps of every live simulation, each as `SingleEngine.step` takes
+        them: in C while its wheels grip, one at a time while one slides."""
+        slide, end = self.slide, (self._step + nstep) * self._dt
+        if slide is None:
+            self._call(self.batch.step, end, nstep=nstep)
+        else:
+            left = np.full(self.nsim, nstep)
+            while True:
+                going = self.alive & (left > 0)
+                if not going.any():
+                    break
+                single = going & slide.sliding.any(axis=1)
+                for n in np.unique(left[going & ~single]):  # the gripping: all they have left
+                    bulk = going & ~single & (left == n)
+                    self._call(self.batch.step, end, among=bulk, nstep=int(n))
+                    left[bulk] = 0
+                    self._switch(bulk, nstep - left)
+                if single.any():
+                    self._xfrc[:, slide.bodies] = slide.forces(self._qpos, self._qvel,
+                                                               self.sensordata)  # fmt: skip
+                    self._call(self.batch.step, end, among=single, nstep=1)
+                    left[single] -= 1
+                    self._switch(single, nstep - left)
         self._step += nstep
         if self._progress is not None:
             self._progress(nstep * self.nsim)
+
+    def _switch(self, sims: np.ndarray, done: np.ndarray) -> None:
+        """Grip or slide the wheels of ``sims`` (a mask) by their slip, ``done`` steps into
+        this call; their models are set again where a wheel switched."""
+        slide = self.slide
+        switched = slide.update(self._step + done, self._qpos, self._qvel, among=sims)
+        if switched.size:
+            gripping = ~slide.sliding.any(axis=1)
+            self._xfrc[np.ix_(gripping, slide.bodies)] = 0.0
+            self.batch.set_models(slide.models)
 
     def fine(self, row: np.ndarray) -> bool:
         """Never: a batch counts every sample in `check`."""

@@ -50,6 +50,9 @@ class Recording:
       command_steps: first step of each command sent, shape (P,) int, increasing from 0.
       commands: each command sent (rad/s), shape (P, 2) or (P, nsim, 2); the last one runs to
         the final sample.
+      sliding: whether each wheel (left, right) slid under the Coulomb model during the step
+        that ended at each sample, shape (N, 2) or (N, nsim, 2) bool; None when the engine had
+        no slide model (`twowheel_mj.physics.slide_friction`).
     """
 
     steps: np.ndarray
@@ -59,6 +62,7 @@ class Recording:
     timestep: float
     command_steps: np.ndarray
     commands: np.ndarray
+    sliding: np.ndarray | None = None
 
     @property
     def times(self) -> np.ndarray:
@@ -173,6 +177,8 @@ class Loop:
         self.change_steps = self.change_steps[-1:]
         self.change_ctrl = self.change_ctrl[-1:]
         self.change_segment = self.change_segment[-1:]
+        if self.engine.slide is not None:
+            self.engine.slide.forget()
 
     def recording(self) -> Recording:
         """What was recorded so far."""
@@ -180,6 +186,11 @@ class Loop:
         # The command (and segment) in effect up to a sample is the last one set before its step.
         piece = _piece_of(self.change_steps, sample_steps)
         commands = np.array(self.change_ctrl, dtype=float)
+        sliding = None
+        if self.engine.slide is not None:
+            sliding = self.engine.slide.flags(sample_steps)
+            if self.rows.data.ndim == 2:  # one simulation
+                sliding = sliding[:, 0]
         return Recording(
             steps=sample_steps,
             sensors=self.rows.array(),
@@ -188,6 +199,7 @@ class Loop:
             timestep=self.dt,
             command_steps=np.array(self.change_steps, dtype=np.int64),
             commands=commands,
+            sliding=sliding,
         )
 
 

@@ -31,12 +31,14 @@ WheelGeom = Literal["sphere", "ellipsoid", "cylinder"]
 Cone = Literal["elliptic", "pyramidal"]
 Integrator = Literal["Euler", "RK4", "implicit", "implicitfast"]
 CasterKind = Literal["ball"]
+SlideModel = Literal["coulomb", "soft"]
 
 # The names each choice accepts (`twowheel_mj.physics.spec` maps them to MuJoCo's enums).
 _WHEEL_GEOMS = ("sphere", "ellipsoid", "cylinder")
 _CONES = ("elliptic", "pyramidal")
 _INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
 _CASTER_KINDS = ("ball",)
+_SLIDE_MODELS = ("coulomb", "soft")
 # Largest timestep accepted: contact with a 4 ms time constant needs steps of 2 ms or less.
 _MAX_TIMESTEP = 0.01
 # Smallest: 1 us is 2000 steps per default step; a second then costs ~5 s of CPU, and below it
@@ -87,6 +89,12 @@ class VehicleParams:
             35% slower, 1 slightly worse (docs/contact_model.md).
         wheel_geom: Wheel collision shape. ``"sphere"``: a single contact under the axle. A
             cylinder touches a plane at both rim edges and scrubs when turning.
+        slide_model: How a sliding wheel's friction is made. ``"coulomb"`` (default): MuJoCo's
+            contact while the wheel grips, and while it slides a normal-only contact plus the
+            Coulomb force mu N against the slip, applied explicitly
+            (`twowheel_mj.physics.slide_friction`): the soft contact alone makes a sliding wheel
+            hop off the floor (docs/contact_model.md). ``"soft"``: MuJoCo's contact throughout,
+            the former model, for comparison.
         actuator_kv: Velocity-servo gain (N m s/rad). None (default): derived, see `servo_gain`.
             A steady turn needs wheel torque (the centripetal force acts at the centre of mass,
             behind the axle), and a velocity servo gives it only through a speed error
@@ -133,6 +141,7 @@ class VehicleParams:
     cone: Cone = "elliptic"
     impratio: float = 10.0
     wheel_geom: WheelGeom = "sphere"
+    slide_model: SlideModel = "coulomb"
     actuator_kv: float | None = None
     torque_limit: float | None = None
     max_accel: float | None = None
@@ -193,6 +202,7 @@ class VehicleParams:
         choice("cone", self.cone, _CONES)
         finite_number("impratio", self.impratio, minimum=1)
         choice("wheel_geom", self.wheel_geom, _WHEEL_GEOMS)
+        choice("slide_model", self.slide_model, _SLIDE_MODELS)
         for name, unit in (("actuator_kv", "N m s/rad"), ("torque_limit", "N m"),
                            ("max_accel", "m/s^2")):  # fmt: skip
             if getattr(self, name) is not None:  # None: derived (servo_gain, ...)

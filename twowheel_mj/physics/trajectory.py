@@ -11,7 +11,10 @@ import numpy as np
 from twowheel_mj.analytic.segments import PoseColumns
 from twowheel_mj.utils.outputs import atomic_write
 
-__all__ = ["CSV_COLUMNS", "META_COLUMNS", "ODOMETRY_COLUMNS", "REFERENCE_COLUMNS", "Trajectory"]
+__all__ = [
+    "CSV_COLUMNS", "META_COLUMNS", "ODOMETRY_COLUMNS", "REFERENCE_COLUMNS", "SLIDING_COLUMNS",
+    "Trajectory",
+]  # fmt: skip
 
 # First columns fixed by the CSV contract; the rest follow in this order.
 CSV_COLUMNS = (
@@ -23,9 +26,13 @@ CSV_COLUMNS = (
 )  # fmt: skip
 ODOMETRY_COLUMNS = ("x_odom", "y_odom", "theta_odom")
 """Appended after `CSV_COLUMNS` when the trajectory carries odometry."""
+SLIDING_COLUMNS = ("sliding_left", "sliding_right")
+"""Appended after odometry when the run had the Coulomb slide model: 1 while the wheel slid."""
 REFERENCE_COLUMNS = ("x_ref", "y_ref", "theta_ref")
 """Appended last when the trajectory carries the kinematics of its commands."""
-_OPTIONAL = {"odometry": ODOMETRY_COLUMNS, "reference": REFERENCE_COLUMNS}
+_OPTIONAL = {
+    "odometry": ODOMETRY_COLUMNS, "sliding": SLIDING_COLUMNS, "reference": REFERENCE_COLUMNS,
+}  # fmt: skip
 META_COLUMNS = ("wheel_radius", "half_width", "timestep")
 """The run's constants, repeated on every row (last), so that the header is the first line and
 `csv.DictReader`, spreadsheets and ``pandas.read_csv`` read the file as it is."""
@@ -67,6 +74,9 @@ class Trajectory(PoseColumns):
       reference: the kinematics of the commands actually sent (eqs. 5-7 composed exactly over
         the per-step command staircase, `twowheel_mj.analytic.kinematics.integrate_pieces`): where P
         would be (x m, y m, theta rad) rolling without slip, shape (N, 3); None if not known.
+      sliding: whether each wheel (left, right) slid during the step that ended at the sample,
+        shape (N, 2) bool: the Coulomb slide model had switched its contact to sliding
+        (`twowheel_mj.physics.slide_friction`); None for a run without that model.
     """
 
     t: np.ndarray
@@ -86,6 +96,7 @@ class Trajectory(PoseColumns):
     half_width: float
     timestep: float
     odometry: np.ndarray | None = None
+    sliding: np.ndarray | None = None
     reference: np.ndarray | None = None
 
     def __len__(self) -> int:
@@ -207,5 +218,11 @@ class Trajectory(PoseColumns):
             wheel_radius=float(meta["wheel_radius"]),
             half_width=float(meta["half_width"]),
             timestep=float(meta["timestep"]),
-            **{name: stack(*cols) if name in present else None for name, cols in _OPTIONAL.items()},
-        )
+            **{name: _read(name, stack(*cols)) if name in present else None
+               for name, cols in _OPTIONAL.items()},
+        )  # fmt: skip
+
+
+def _read(name: str, columns: np.ndarray) -> np.ndarray:
+    """An optional field as read from its CSV columns (the sliding flags as bool)."""
+    return columns != 0.0 if name == "sliding" else columns

@@ -1,0 +1,212 @@
+"""Coulomb friction for a sliding wheel: the contact model under which a slide stays on the floor.
+
+Why (docs/contact_model.md, "Sliding"): MuJoCo's contacts are soft and convex. A contact's
+friction rows aim at a reference acceleration that stops the slip within about one contact time
+constant; once the friction force reaches its cone (|F_t| = mu N) that aim cannot be met, and the
+convex solver meets part of it in the normal direction instead: "the only way to initiate slip is
+to generate some motion in the normal direction" (MuJoCo's Computation chapter). Measured on the
+paper car, a wheel sliding at slip speed s leaves the floor at about mu s (0.8 m/s at a 2.2 m/s
+slip, mu = 0.3), flies 50-100 ms and lands at 40-60 times its static load: the wheels hop.
+No setting of the soft contact removes it without turning Coulomb friction into viscous drag
+(`benchmarks/contact_study.py`, docs/contact_model.md).
+
+So the model switches a wheel between two regimes, each where it is right:
+
+- gripping (the default state): MuJoCo's own contact, condim 3 with the stiff solref/solimp and
+  impratio that keep rolling exact (0.000% median radius error);
+- sliding: the wheel-floor contact becomes normal-only (condim 1) and Coulomb friction
+  F = -mu N v_t / |v_t| is applied at the contact point as an external force, N the wheel's
+  normal force (its touch sensor, one physics step old) and v_t the slip velocity of the wheel's
+  contact point, computed from qpos and qvel.
+
+A wheel starts to slide when its contact point slips faster than `SLIDE_SPEED` and grips again
+when the slip falls below `GRIP_SPEED`. The same arithmetic serves one simulation or a batch: all
+arrays have a leading simulation axis, and each element is computed with the same elementwise
+operations in both (so a batch equals the single runs bit for bit).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from twowheel_mj.physics.vehicle import Vehicle
+
+__all__ = ["GRIP_SPEED", "SLIDE_SPEED", "SlideFriction"]
+
+SLIDE_SPEED = 0.05
+"""Slip speed of a wheel's contact point above which it slides (m/s).
+
+A gripping wheel under the stiff contact creeps at most a few mm/s (the creep of a 1.78 m/s^2
+start on the paper car peaks at 4 mm/s), and a wheel whose friction is on its cone accelerates
+its slip within milliseconds, so 5 cm/s separates the two with room on both sides; checked at
+the end of every stepping call (at most `record_every` steps, 10 ms at the defaults)."""
+
+GRIP_SPEED = 0.02
+"""Slip speed below which a sliding wheel grips again (m/s): below `SLIDE_SPEED`, so that a slip
+near the threshold does not switch the contact back and forth every step."""
+
+
+class SlideFriction:
+    """The gripping / sliding state of each wheel of ``nsim`` simulations, and its forces.
+
+    Args:
+      vehicle: the built vehicle (one structure for all simulations).
+      models: the model each simulation steps on (its wheels' condim is switched in place).
+      enabled: which simulations use the model, shape (nsim,) bool (the others' wheels never
+        slide here: their vehicles have ``slide_model="soft"``); None: all.
+    """
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        models: Sequence[mujoco.MjModel],
+        *,
+        enabled: np.ndarray | None = None,
+    ):
+        model, index = vehicle.model, vehicle.index
+        self.models = list(models)
+        self.geoms = np.array([index.left_wheel_geom, index.right_wheel_geom])
+        self.grip_condim = model.geom_condim[self.geoms].copy()
+        self.bodies = model.geom_bodyid[self.geoms].copy()
+        if np.any(model.body_ipos[self.bodies] != 0.0):
+            raise ValueError("slide friction needs each wheel's centre of mass at its centre")
+        self.root_qpos = index.root_qpos_adr
+        self.root_qvel = index.root_qvel_adr
+        self.spin_qvel = np.array([index.left_wheel_qvel_adr, index.right_wheel_qvel_adr])
+        # Wheel centres and spin axes in the chassis frame (the wheels hang off the chassis).
+        self.offset = model.body_pos[self.bodies].copy()  # (2, 3)
+        joints = model.body_jntadr[self.bodies]
+        axes = np.empty((2, 3))
+        for k, (joint, body) in enumerate(zip(joints, self.bodies, strict=True)):
+            mujoco.mju_rotVecQuat(axes[k], model.jnt_axis[joint], model.body_quat[body])
+        self.axis = axes
+        self.floor_z = float(model.geom_pos[index.floor_geom][2])
+        slices = vehicle.sensor_slices()
+        self.touch = np.array([slices["left_wheel_touch"].start, slices["right_wheel_touch"].start])
+        self.nsim = len(self.models)
+        self.enabled = np.ones(self.nsim, dtype=bool) if enabled is None else np.asarray(enabled)
+        self.sliding = np.zeros((self.nsim, 2), dtype=bool)
+        self.mu = np.zeros((self.nsim, 1))
+        self.events: list[tuple[int, int, int, bool]] = []
+        """Each switch: (physics step after which it happened, simulation, wheel 0 left / 1
+        right, True when the wheel started to slide, False when it gripped again)."""
+
+    def reset(self) -> None:
+        """Every wheel gripping, its contact as compiled; friction read from the models."""
+        self.sliding[:] = False
+        self.events.clear()
+        for model in self.models:
+            model.geom_condim[self.geoms] = self.grip_condim
+        self.mu = np.array([[m.geom_friction[self.geoms[0], 0]] for m in self.models])
+        right = np.array([m.geom_friction[self.geoms[1], 0] for m in self.models])
+        if np.any(right != self.mu[:, 0]):
+            raise ValueError("slide friction needs the same friction on both wheels")
+
+    def contact_slip(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Horizontal slip velocity of each wheel's contact point (m/s), and its centre's height.
+
+        The contact point of a sphere wheel on the floor lies straight below its centre; its
+        velocity is the wheel centre's (P's velocity plus the chassis rotation about P) plus the
+        wheel's whole angular velocity (the chassis' and its spin about the axle) crossed with
+        the lever from the centre down to the floor.
+
+        Args:
+          qpos: positions, shape (nsim, nq).
+          qvel: velocities, shape (nsim, nv).
+
+        Returns:
+          (slip_x, slip_y, height): each shape (nsim, 2), world frame (m/s, m/s, m).
+        """
+        q = qpos[:, self.root_qpos + 3 : self.root_qpos + 7]
+        w, x, y, z = (q[:, i : i + 1] for i in range(4))
+        rot = (  # rows of the chassis rotation matrix, each (nsim, 1)
+            (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+        )
+
+        def world(v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            """Chassis-frame vectors v (k, 3) or (nsim, 3)-like columns into world components."""
+            return tuple(r[0] * v[..., 0] + r[1] * v[..., 1] + r[2] * v[..., 2] for r in rot)
+
+        root = self.root_qvel
+        lin = [qvel[:, root + i : root + i + 1] for i in range(3)]
+        omega = world(qvel[:, None, root + 3 : root + 6])  # (nsim, 1) each
+        ox, oy, oz = world(self.offset[None])  # (nsim, 2) each
+        ax, ay, _ = world(self.axis[None])
+        spin = qvel[:, self.spin_qvel]
+        # Wheel centre: P plus the offset; its velocity v_P + omega x offset.
+        height = qpos[:, self.root_qpos + 2 : self.root_qpos + 3] + oz - self.floor_z
+        vx = lin[0] + omega[1] * oz - omega[2] * oy
+        vy = lin[1] + omega[2] * ox - omega[0] * oz
+        # Whole wheel angular velocity Omega; contact point velocity v + Omega x (0, 0, -h).
+        big_x = omega[0] + spin * ax
+        big_y = omega[1] + spin * ay
+        return vx - height * big_y, vy + height * big_x, height
+
+    def update(
+        self,
+        step: int | np.ndarray,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        *,
+        among: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Switch wheels between gripping and sliding by their slip now; the simulations whose
+        wheels switched (their condim was edited), shape (k,) int.
+
+        Args:
+          step: physics steps run so far (one number, or one per simulation, (nsim,)).
+          qpos: positions, shape (nsim, nq).
+          qvel: velocities, shape (nsim, nv).
+          among: the simulations to judge, shape (nsim,) bool; None: all.
+        """
+        sx, sy, _ = self.contact_slip(qpos, qvel)
+        speed = np.sqrt(sx * sx + sy * sy)
+        judged = self.enabled if among is None else self.enabled & among
+        start = ~self.sliding & (speed > SLIDE_SPEED)
+        stop = self.sliding & (speed < GRIP_SPEED)
+        switched = (start | stop) & judged[:, None]
+        if not switched.any():
+            return np.zeros(0, dtype=np.int64)
+        self.sliding ^= switched
+        steps = np.broadcast_to(step, (self.nsim,))
+        for sim, wheel in zip(*np.nonzero(switched), strict=True):
+            self.models[sim].geom_condim[self.geoms[wheel]] = (
+                1 if self.sliding[sim, wheel] else self.grip_condim[wheel]
+            )
+            state = bool(self.sliding[sim, wheel])
+            self.events.append((int(steps[sim]), int(sim), int(wheel), state))
+        return np.flatnonzero(switched.any(axis=1))
+
+    def forces(self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray) -> np.ndarray:
+        """``xfrc_applied`` rows of the two wheel bodies: Coulomb friction on each sliding wheel
+        at its contact point, zero on a gripping one, shape (nsim, 2, 6) (N, N m; world frame,
+        about the wheel's centre of mass)."""
+        sx, sy, height = self.contact_slip(qpos, qvel)
+        speed = np.sqrt(sx * sx + sy * sy)
+        normal = np.maximum(sensordata[:, self.touch], 0.0)
+        scale = np.where(self.sliding & (speed > 0.0), self.mu * normal, 0.0)
+        scale = scale / np.where(speed > 0.0, speed, 1.0)
+        fx, fy = -scale * sx, -scale * sy
+        out = np.zeros((self.nsim, 2, 6))
+        out[..., 0], out[..., 1] = fx, fy
+        # Torque of a force at (0, 0, -h) from the centre: (h F_y, -h F_x, 0).
+        out[..., 3], out[..., 4] = height * fy, -height * fx
+        return out
+
+    def flags(self, steps: np.ndarray) -> np.ndarray:
+        """Whether each wheel slid during the physics step that ended after ``steps`` steps,
+        shape (len(steps), nsim, 2) bool (False at step 0, the settled start)."""
+        out = np.zeros((len(steps), self.nsim, 2), dtype=bool)
+        for step, sim, wheel, state in self.events:  # in order: a later switch overrides
+            out[steps > step, sim, wheel] = state
+        return out
+
+    def forget(self) -> None:
+        """Keep only each wheel's last switch (all that `flags` needs from now on)."""
+        last = {(sim, wheel): (step, sim, wheel, state) for step, sim, wheel, state in self.events}
+        self.events[:] = sorted(last.values())
