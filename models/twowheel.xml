@@ -37,9 +37,12 @@
       </default>
       <default class="caster">
         <!-- Frictionless ball caster: condim 1 (normal force only) and priority 1 so the floor's
-             friction is not combined into it; same contact stiffness as the wheels. -->
+             friction is not combined into it; the wheels' contact stiffness, but an impedance
+             that starts at 0.5 at zero depth (the wheels' 0.99), so its force fades as it
+             unloads: with 0.99 an accelerating chassis bounced on it every 18 ms
+             (twowheel_mj.physics.spec.CASTER_DMIN). -->
         <geom type="sphere" condim="1" priority="1" friction="0 0 0" solref="0.004 1"
-              solimp="0.99 0.995 0.0005" group="3" rgba="0.7 0.7 0.7 1"/>
+              solimp="0.5 0.995 0.0005" group="3" rgba="0.7 0.7 0.7 1"/>
       </default>
       <default class="chassis_visual">
         <geom type="box" contype="0" conaffinity="0" group="2" rgba="0.2 0.4 0.7 1"/>
@@ -123,5 +126,10 @@
     <touch name="caster_touch" site="caster_contact_zone"/>
     <actuatorfrc name="left_motor_torque" actuator="left_wheel_motor"/>
     <actuatorfrc name="right_motor_torque" actuator="right_wheel_motor"/>
+    <!-- Each wheel's contact force in its contact frame (N): normal, then the two friction
+         components; zeros while the wheel is off the floor. twowheel_mj.physics.slide_friction
+         reads it: a wheel starts to slide when its friction reaches the cone mu N. -->
+    <contact name="left_wheel_contact" geom1="left_wheel_collision" num="1" data="force"/>
+    <contact name="right_wheel_contact" geom1="right_wheel_collision" num="1" data="force"/>
   </sensor>
 </mujoco>

@@ -21,7 +21,13 @@ from twowheel_mj.cli import main
 from twowheel_mj.physics import analysis
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import SimulationError, simulate
-from twowheel_mj.physics.trajectory import CSV_COLUMNS, META_COLUMNS, REFERENCE_COLUMNS, Trajectory
+from twowheel_mj.physics.trajectory import (
+    CSV_COLUMNS,
+    META_COLUMNS,
+    REFERENCE_COLUMNS,
+    SLIDING_COLUMNS,
+    Trajectory,
+)
 from twowheel_mj.physics.vehicle import Vehicle
 
 
@@ -175,7 +181,7 @@ def test_csv_and_npz_round_trip(vehicle, tmp_path):
     trajectory.to_csv(tmp_path / "run.csv")
     header = (tmp_path / "run.csv").read_text().splitlines()[0]  # the header comes first
     assert header.startswith("t,x,y,theta,x_left,y_left,x_right,y_right,segment")
-    assert header.split(",") == [*CSV_COLUMNS, *REFERENCE_COLUMNS, *META_COLUMNS]
+    assert header.split(",") == [*CSV_COLUMNS, *SLIDING_COLUMNS, *REFERENCE_COLUMNS, *META_COLUMNS]
     from_csv = Trajectory.from_csv(tmp_path / "run.csv")
     np.testing.assert_array_equal(from_csv.pose, trajectory.pose)  # %.17g is exact
     assert (from_csv.wheel_radius, from_csv.half_width, from_csv.timestep) == (
@@ -300,9 +306,12 @@ def test_a_servo_bounce_is_not_blamed_on_the_turn():
         actuator_kv=20000.0, torque_limit=150.0,
     )  # fmt: skip
     program = Program((Segment(-0.5, 0.5, 5.0),), half_width=0.25)
+    # The bounce lifts its 5 cm wheels 2.6 mm (the servo's clamped torque flips sign every step;
+    # the former soft contact's hop made it 21 mm): the limit scaled to the wheel, 4% of its
+    # radius as the default 2 cm is 6% of the paper car's.
     with pytest.raises(SimulationError, match=r"far below both limits, so not the turn: the "
                        r"wheels bounce .* lower actuator_kv"):  # fmt: skip
-        simulate(program, small)
+        simulate(program, small, max_wheel_lift=0.002)
 
 
 @pytest.mark.parametrize("profile", ["ramp", "step"])
@@ -318,7 +327,12 @@ def test_trajectory_to_pandas_and_its_csv_read_back_as_they_are(vehicle, tmp_pat
 
     _, trajectory = drive(vehicle, 2.0, 1.0, 1.0)
     frame = trajectory.to_pandas()
-    assert list(frame.columns) == [*CSV_COLUMNS, *REFERENCE_COLUMNS, *META_COLUMNS]
+    assert list(frame.columns) == [
+        *CSV_COLUMNS,
+        *SLIDING_COLUMNS,
+        *REFERENCE_COLUMNS,
+        *META_COLUMNS,
+    ]
     np.testing.assert_array_equal(frame[["x", "y", "theta"]].to_numpy(), trajectory.pose)
     assert frame["segment"].dtype.kind == "i"
     trajectory.to_csv(tmp_path / "run.csv")

@@ -123,16 +123,23 @@ class SingleEngine:
             self.steps_run += nstep
             return
         qpos, qvel, wheels = data.qpos[None], data.qvel[None], slide.bodies
+        motors, command = slide.motors, data.ctrl[slide.motors].copy()
         while nstep:
             n = nstep
             if slide.sliding.any():
                 data.xfrc_applied[wheels] = slide.forces(qpos, qvel, self.sensordata[None])[0]
+                data.ctrl[motors] = slide.servo_ctrl(command[None], qvel)[0]
                 n = 1
+            else:
+                data.ctrl[motors] = command
             mujoco.mj_step(model, data, nstep=n)
             self.steps_run += n
             nstep -= n
-            if slide.update(self.steps_run, qpos, qvel).size and not slide.sliding.any():
+            if slide.update(self.steps_run, qpos, qvel, self.sensordata[None]).size and not (
+                slide.sliding.any()
+            ):
                 data.xfrc_applied[wheels] = 0.0
+        data.ctrl[motors] = command
 
     def fine(self, row: np.ndarray) -> bool:
         """True when no warning was counted and ``row`` is upright, both wheels down (cheap)."""
@@ -278,6 +285,7 @@ class BatchEngine:
             self._call(self.batch.step, end, nstep=nstep)
         else:
             left = np.full(self.nsim, nstep)
+            command = self._ctrl[:, slide.motors].copy()
             while True:
                 going = self.alive & (left > 0)
                 if not going.any():
@@ -291,7 +299,9 @@ class BatchEngine:
                 if single.any():
                     self._xfrc[:, slide.bodies] = slide.forces(self._qpos, self._qvel,
                                                                self.sensordata)  # fmt: skip
+                    self._ctrl[:, slide.motors] = slide.servo_ctrl(command, self._qvel)
                     self._call(self.batch.step, end, among=single, nstep=1)
+                    self._ctrl[:, slide.motors] = command
                     left[single] -= 1
                     self._switch(single, nstep - left)
         self._step += nstep
@@ -302,7 +312,9 @@ class BatchEngine:
         """Grip or slide the wheels of ``sims`` (a mask) by their slip, ``done`` steps into
         this call; their models are set again where a wheel switched."""
         slide = self.slide
-        switched = slide.update(self._step + done, self._qpos, self._qvel, among=sims)
+        switched = slide.update(
+            self._step + done, self._qpos, self._qvel, self.sensordata, among=sims
+        )
         if switched.size:
             gripping = ~slide.sliding.any(axis=1)
             self._xfrc[np.ix_(gripping, slide.bodies)] = 0.0

@@ -60,6 +60,10 @@ SENSORS = {
     "left_wheel_touch": 1,
     "right_wheel_touch": 1,
     "caster_touch": 1,
+    "left_motor_torque": 1,
+    "right_motor_torque": 1,
+    "left_wheel_contact": 3,
+    "right_wheel_contact": 3,
 }
 
 

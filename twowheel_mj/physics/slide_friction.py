@@ -19,8 +19,10 @@ So the model switches a wheel between two regimes, each where it is right:
   normal force (its touch sensor, one physics step old) and v_t the slip velocity of the wheel's
   contact point, computed from qpos and qvel.
 
-A wheel starts to slide when its contact point slips faster than `SLIDE_SPEED` and grips again
-when the slip falls below `GRIP_SPEED`. The same arithmetic serves one simulation or a batch: all
+A wheel starts to slide when its contact point slips faster than `SLIDE_SPEED` with its friction
+on the cone (the contact sensor's tangential force within `ON_CONE` of mu N) or with the wheel
+off the floor (it lands sliding); it grips again when its slip has stayed below `GRIP_SPEED` for
+`GRIP_CHECKS` checks. The same arithmetic serves one simulation or a batch: all
 arrays have a leading simulation axis, and each element is computed with the same elementwise
 operations in both (so a batch equals the single runs bit for bit).
 """
@@ -34,19 +36,39 @@ import numpy as np
 
 from twowheel_mj.physics.vehicle import Vehicle
 
-__all__ = ["GRIP_SPEED", "SLIDE_SPEED", "SlideFriction"]
+__all__ = ["GRIP_CHECKS", "GRIP_SPEED", "ON_CONE", "SLIDE_SPEED", "SlideFriction"]
 
-SLIDE_SPEED = 0.05
-"""Slip speed of a wheel's contact point above which it slides (m/s).
+SLIDE_SPEED = 0.01
+"""Slip speed of a wheel's contact point above which a wheel whose friction is on its cone (or
+that is off the floor) slides (m/s). The cone test tells a slide from the creep of a gripping
+contact; this speed only gives the slip a direction. Lower is better, since the soft contact's
+hop starts as soon as its friction saturates: on the paper car's (1, 7) m/s turn at mu = 1 the
+wheels lifted in 18 samples before and after the switch at 0.05 m/s, in none at 0.01 (0.005
+switches at the same step). Judged at the end of every stepping call (at most `record_every`
+steps, 10 ms at the defaults)."""
 
-A gripping wheel under the stiff contact creeps at most a few mm/s (the creep of a 1.78 m/s^2
-start on the paper car peaks at 4 mm/s), and a wheel whose friction is on its cone accelerates
-its slip within milliseconds, so 5 cm/s separates the two with room on both sides; checked at
-the end of every stepping call (at most `record_every` steps, 10 ms at the defaults)."""
+ON_CONE = 1e-3
+"""A wheel's friction is on its cone when |F_t| >= (1 - ON_CONE) mu N: MuJoCo's elliptic cone
+puts a saturated contact's force on the cone to solver precision, while a gripping contact
+under a violent transient can creep faster than `SLIDE_SPEED` with its force well inside
+(a step command to (0, 9) m/s does at 20 ms): that creep is no slide."""
 
-GRIP_SPEED = 0.02
-"""Slip speed below which a sliding wheel grips again (m/s): below `SLIDE_SPEED`, so that a slip
-near the threshold does not switch the contact back and forth every step."""
+GRIP_SPEED = 0.05
+"""A sliding wheel grips again once its slip has stayed below this (m/s) for `GRIP_CHECKS`
+checks in a row, or at once when its slip turned back since the last check. Explicit Coulomb
+friction cannot stick, so both rules hand a wheel that could grip back to the contact's own
+friction (one whose friction is still on its cone slides again at the next check):
+
+- turned back: the full mu N overshot the slip, so less holds it. On the plain servo's gentle
+  (2 m/s, R = 5.4 m) turn at mu = 1 a staircase jump put both wheels on the cone; their 5 kg of
+  spin inertia then overshot by 0.3 m/s every step and the yaw rate ended 29% off, against the
+  servo floor (0.015%) with the rule;
+- calm: a slip of a few cm/s that circles without turning back (the paper car's (2, 5) m/s turn
+  at mu = 0.47 after its staircase start) held the yaw rate 0.3% off for good."""
+
+GRIP_CHECKS = 10
+"""Checks in a row (physics steps, while a wheel slides) below `GRIP_SPEED` before it grips:
+20 ms, so that a slip passing near zero in a spin-out does not regrip (and hop) on the way."""
 
 
 class SlideFriction:
@@ -84,11 +106,19 @@ class SlideFriction:
             mujoco.mju_rotVecQuat(axes[k], model.jnt_axis[joint], model.body_quat[body])
         self.axis = axes
         self.floor_z = float(model.geom_pos[index.floor_geom][2])
+        self.motors = np.array([index.left_motor, index.right_motor])
+        self.kv = np.array([m.actuator_gainprm[self.motors, 0] for m in self.models])  # (nsim, 2)
+        self.torque = np.array([m.actuator_forcerange[self.motors, 1] for m in self.models])
         slices = vehicle.sensor_slices()
         self.touch = np.array([slices["left_wheel_touch"].start, slices["right_wheel_touch"].start])
+        self.contact = np.array(
+            [slices["left_wheel_contact"].start, slices["right_wheel_contact"].start]
+        )
         self.nsim = len(self.models)
         self.enabled = np.ones(self.nsim, dtype=bool) if enabled is None else np.asarray(enabled)
         self.sliding = np.zeros((self.nsim, 2), dtype=bool)
+        self.calm = np.zeros((self.nsim, 2), dtype=np.int64)  # checks in a row below GRIP_SPEED
+        self.last_slip = np.zeros((self.nsim, 2, 2))  # each contact's slip at the last check
         self.mu = np.zeros((self.nsim, 1))
         self.events: list[tuple[int, int, int, bool]] = []
         """Each switch: (physics step after which it happened, simulation, wheel 0 left / 1
@@ -97,6 +127,8 @@ class SlideFriction:
     def reset(self) -> None:
         """Every wheel gripping, its contact as compiled; friction read from the models."""
         self.sliding[:] = False
+        self.calm[:] = 0
+        self.last_slip[:] = 0.0
         self.events.clear()
         for model in self.models:
             model.geom_condim[self.geoms] = self.grip_condim
@@ -152,6 +184,7 @@ class SlideFriction:
         step: int | np.ndarray,
         qpos: np.ndarray,
         qvel: np.ndarray,
+        sensordata: np.ndarray,
         *,
         among: np.ndarray | None = None,
     ) -> np.ndarray:
@@ -162,17 +195,28 @@ class SlideFriction:
           step: physics steps run so far (one number, or one per simulation, (nsim,)).
           qpos: positions, shape (nsim, nq).
           qvel: velocities, shape (nsim, nv).
+          sensordata: the sensors of the step just taken, shape (nsim, nsensordata).
           among: the simulations to judge, shape (nsim,) bool; None: all.
         """
         sx, sy, _ = self.contact_slip(qpos, qvel)
         speed = np.sqrt(sx * sx + sy * sy)
         judged = self.enabled if among is None else self.enabled & among
-        start = ~self.sliding & (speed > SLIDE_SPEED)
-        stop = self.sliding & (speed < GRIP_SPEED)
+        normal = sensordata[:, self.contact]
+        t1, t2 = sensordata[:, self.contact + 1], sensordata[:, self.contact + 2]
+        on_cone = t1 * t1 + t2 * t2 >= ((1 - ON_CONE) * self.mu * normal) ** 2
+        # Off the floor (no contact force) a wheel whose rim outruns the ground lands sliding.
+        start = ~self.sliding & (on_cone | (normal <= 0.0)) & (speed > SLIDE_SPEED)
+        self.calm = np.where(self.sliding & (speed < GRIP_SPEED), self.calm + 1, 0)
+        # A slip that turned back since the last check overshot: mu N against it was more than
+        # the grip needs, which explicit Coulomb friction cannot hold (the wheel sticks).
+        turned = sx * self.last_slip[..., 0] + sy * self.last_slip[..., 1] < 0.0
+        self.last_slip = np.stack([sx, sy], axis=-1)
+        stop = self.sliding & ((self.calm >= GRIP_CHECKS) | turned)
         switched = (start | stop) & judged[:, None]
         if not switched.any():
             return np.zeros(0, dtype=np.int64)
         self.sliding ^= switched
+        self.calm[switched] = 0
         steps = np.broadcast_to(step, (self.nsim,))
         for sim, wheel in zip(*np.nonzero(switched), strict=True):
             self.models[sim].geom_condim[self.geoms[wheel]] = (
@@ -210,3 +254,16 @@ class SlideFriction:
         """Keep only each wheel's last switch (all that `flags` needs from now on)."""
         last = {(sim, wheel): (step, sim, wheel, state) for step, sim, wheel, state in self.events}
         self.events[:] = sorted(last.values())
+
+    def servo_ctrl(self, ctrl: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """The servo commands (rad/s) to send for ``ctrl`` (nsim, 2) so that a sliding wheel's
+        servo torque kv (ctrl - w) stays inside its limit: the command moved to within
+        limit / kv of the wheel's speed w. MuJoCo clamps the torque itself otherwise, and a
+        clamped velocity servo is no longer integrated implicitly: on a free-spinning (sliding)
+        wheel, kv dt / I_w = 4.6 on the paper car and 65 on the plain servo, far past the explicit
+        limit 2, so the torque flipped between its limits every step and the slip never
+        settled. A gripping wheel's command is left as it is."""
+        spin = qvel[:, self.spin_qvel]
+        reach = self.torque / self.kv
+        held = np.clip(ctrl, spin - reach, spin + reach)
+        return np.where(self.sliding, held, ctrl)

@@ -28,11 +28,23 @@ from twowheel_mj.physics.names import (
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.utils.resources import models_dir
 
-__all__ = ["TOUCH_ZONE_SCALE", "make_model", "make_spec", "scene_path"]
+__all__ = ["CASTER_DMIN", "TOUCH_ZONE_SCALE", "make_model", "make_spec", "scene_path"]
 
 # Touch-sensor zones are spheres this many wheel (caster) radii across the body's centre: they
 # hold the contact points of any collision shape (a cylinder's rim edges lie within 1.1 r).
 TOUCH_ZONE_SCALE = 1.25
+
+CASTER_DMIN = 0.5
+"""The caster contact's impedance at zero penetration (solimp dmin; the wheels keep 0.99).
+
+With dmin = 0.99 the impedance is nearly the same at every depth, so the contact's force does not
+fade as its penetration shrinks: under the pitching torque of an acceleration the caster was
+pushed out until its distance crossed zero while it still carried 650 N, the contact vanished,
+the chassis fell for one step and landed 60 um deep at three times the load, every 18 ms (the
+caster unloaded in 7% of the steps, the normal forces' sum off m g by 47%). From 0.5 the
+impedance rises to dmax over the solimp width, the force tapers to zero with the depth, and the
+sum stays within 1.1% of m g on the same ramp (docs/contact_model.md). The caster is frictionless,
+so its softness moves no wheel: the rolling radius, and every no-slip result, stay the wheels'."""
 
 _CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
 _INTEGRATORS = {
@@ -87,7 +99,7 @@ def make_spec(params: VehicleParams | None = None) -> mujoco.MjSpec:
     caster.pos = [p.caster_offset, 0.0, p.caster_radius - r]
     caster.size = [p.caster_radius, 0.0, 0.0]
     caster.solref = p.solref
-    caster.solimp = solimp
+    caster.solimp = [CASTER_DMIN, *solimp[1:]]
     caster_zone = spec.site(CASTER_ZONE_SITE)
     caster_zone.pos = caster.pos
     caster_zone.size = [TOUCH_ZONE_SCALE * p.caster_radius, 0.0, 0.0]
