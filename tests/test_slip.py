@@ -117,15 +117,19 @@ def test_creep_floor_is_the_servo_compliance():
         assert row["yaw_rate_error"] == pytest.approx(predicted, rel=0.10)
 
 
-def test_friction_threshold_brackets_the_inner_wheel_prediction():
-    """At a = 2.92 m/s^2 the simple mu* is 0.393, the inner-wheel one 0.439: 0.40 and 0.42
-    must slide (yaw-rate error > 10%), 0.47 must hold (< 0.1%)."""
+def test_friction_threshold_lies_between_the_two_predictions():
+    """At a = 2.92 m/s^2 the simple mu* is 0.393, the inner-wheel one 0.439. With sliding wheels
+    on the floor (the Coulomb slide model) the vehicle slides below 0.42 and holds from it:
+    0.40 and 0.41 slide (yaw-rate errors 18% and 8.7% measured; > 5%), 0.44 and 0.47 hold
+    (0.36% and 0.31%; < 1%: the inner wheel's friction sits on its cone, MuJoCo's equal split of
+    the lateral force, docs/cross_engine.md). The former soft contact slid up to 0.42 (its
+    hop), so the threshold read as the inner-wheel prediction."""
     result = sweep.run_sweep(
-        {"v_left": [2.0], "v_right": [5.0], "friction": [0.40, 0.42, 0.47]},
+        {"v_left": [2.0], "v_right": [5.0], "friction": [0.40, 0.41, 0.44, 0.47]},
         duration=8.0, ramp=3.0,
     )  # fmt: skip
     errors = result.column("yaw_rate_error")
-    assert np.all(errors[:2] > 0.10) and abs(errors[2]) < 1e-3
+    assert np.all(errors[:2] > 0.05) and np.all(np.abs(errors[2:]) < 0.01)
     height = (200 * 0.5 + 2 * 10 * 0.35) / 220  # whole-vehicle CoM height (m)
     # mu = 0.439 is where the inner-wheel threshold equals a = omega V_P = 35/12 m/s^2.
     assert slip.inner_slide_threshold(0.439, F_C, 1.8, height) == pytest.approx(35 / 12, rel=1e-3)

@@ -86,14 +86,20 @@ def test_sweep_rows_measure_the_physics_of_their_own_case():
     # (measured 0.986 of it at both frictions; docs/slip_study.md finds 3% at most).
     assert errors[(2.0, 0.5)] == pytest.approx(1.0, abs=0.05)
     assert errors[(2.0, 1.0)] == pytest.approx(1.0, abs=0.05)
-    # At the knee the error leaves the floor (measured 16x), still short of a slide; sliding,
-    # it is of order one (measured 0.77, 1700x the floor).
-    assert 5 < errors[(6.0, 1.0)] and rows[(6.0, 1.0)]["yaw_rate_error"] < slip.SLIDE_THRESHOLD
+    # At the knee the error leaves the floor: the inner wheel's friction reaches its cone
+    # (MuJoCo splits the lateral force equally) and, sliding on the floor now, takes the turn
+    # with it (measured 0.35, a roll lift first: "tip"; the former soft contact crept at 16x
+    # the floor; docs/cross_engine.md compares Drake); past it, sliding, the error is of order
+    # one (measured 0.58).
+    assert 5 < errors[(6.0, 1.0)] and rows[(6.0, 1.0)]["measured_regime"] != "grip"
     assert abs(rows[(6.0, 0.5)]["yaw_rate_error"]) > 10 * slip.SLIDE_THRESHOLD
 
 
 def test_a_flip_stops_only_that_run_at_the_serial_runners_time():
-    tall = VehicleParams(com_height=3.0)
+    # com_height 3 m and mu = 1.5 (mu h / L = 2.5: it tips long before it slides) flips at
+    # 2.72 s; at mu = 1 the step start spins the wheels up in the air and they land sliding, and
+    # the sliding wheels no longer hop it over as the former soft contact did.
+    tall = VehicleParams(com_height=3.0, friction=1.5)
     cases = [sweep.Case(0.0, 9.0, 3.0, tall), sweep.Case(2.0, 5.0, 3.0, VehicleParams())]
     flipped, fine = sweep.run_cases(cases)
     with pytest.raises(SimulationError) as error:

@@ -47,11 +47,16 @@ def model() -> mujoco.MjModel:
 
 def test_compiles_and_rests_without_warnings(model: mujoco.MjModel) -> None:
     data = mujoco.MjData(model)
-    mujoco.mj_step(model, data, nstep=round(2.0 / model.opt.timestep))
-    assert _warnings(data) == 0
     ix = VehicleIndex.from_model(model)
-    # At rest the axle point stays put: 1e-5 m is 30x the 0.3 um drift measured in 10 s.
-    np.testing.assert_allclose(data.site_xpos[ix.axle_site, :2], [0.0, 0.0], atol=1e-5)
+    mujoco.mj_step(model, data, nstep=round(0.5 / model.opt.timestep))
+    settled = data.site_xpos[ix.axle_site, :2].copy()
+    mujoco.mj_step(model, data, nstep=round(1.5 / model.opt.timestep))
+    assert _warnings(data) == 0
+    # Settling moves P once: the contacts sink in and the chassis pitches about the wheels,
+    # 15.4 um back (the caster's tapering impedance sinks it deeper than the wheels); 2e-5 m.
+    np.testing.assert_allclose(settled, [0.0, 0.0], atol=2e-5)
+    # Then it stays put: 1e-9 m in 1.5 s, against 1e-12 m measured.
+    np.testing.assert_allclose(data.site_xpos[ix.axle_site, :2], settled, atol=1e-9)
 
 
 def test_raw_scene_equals_paper_preset(model: mujoco.MjModel) -> None:

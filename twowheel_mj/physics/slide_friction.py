@@ -206,13 +206,15 @@ class SlideFriction:
         on_cone = t1 * t1 + t2 * t2 >= ((1 - ON_CONE) * self.mu * normal) ** 2
         # Off the floor (no contact force) a wheel whose rim outruns the ground lands sliding.
         start = ~self.sliding & (on_cone | (normal <= 0.0)) & (speed > SLIDE_SPEED)
-        self.calm = np.where(self.sliding & (speed < GRIP_SPEED), self.calm + 1, 0)
+        rows = judged[:, None]  # only the judged simulations' state moves
+        calm = np.where(self.sliding & (speed < GRIP_SPEED), self.calm + 1, 0)
+        self.calm = np.where(rows, calm, self.calm)
         # A slip that turned back since the last check overshot: mu N against it was more than
         # the grip needs, which explicit Coulomb friction cannot hold (the wheel sticks).
         turned = sx * self.last_slip[..., 0] + sy * self.last_slip[..., 1] < 0.0
-        self.last_slip = np.stack([sx, sy], axis=-1)
+        self.last_slip = np.where(rows[..., None], np.stack([sx, sy], axis=-1), self.last_slip)
         stop = self.sliding & ((self.calm >= GRIP_CHECKS) | turned)
-        switched = (start | stop) & judged[:, None]
+        switched = (start | stop) & rows
         if not switched.any():
             return np.zeros(0, dtype=np.int64)
         self.sliding ^= switched

@@ -153,6 +153,8 @@ class Trajectory(PoseColumns):
             raise ImportError("to_pandas needs pandas: pip install 'twowheel-mj[pandas]'") from None
         frame = pandas.DataFrame(self._table(), columns=list(self._columns()))
         frame["segment"] = frame["segment"].astype(int)
+        if self.sliding is not None:
+            frame[list(SLIDING_COLUMNS)] = frame[list(SLIDING_COLUMNS)].astype(int)
         return frame
 
     def to_npz(self, path: str | Path) -> None:
