@@ -66,7 +66,14 @@ def add_motion_options(parser: argparse.ArgumentParser, *, transitions: bool) ->
         type=float,
         default=None,
         metavar="A",
-        help="wheel contact acceleration limit (m/s^2; default the vehicle's accel_limit)",
+        help="wheel contact acceleration limit (m/s^2; default the vehicle's accel_limit, "
+        "lower for a program whose steady turn torque leaves the ramp less room)",
+    )
+    group.add_argument(
+        "--allow-saturation",
+        action="store_true",
+        help="run a program whose steady wheel torque exceeds the servo limit (refused "
+        "otherwise) to see the servos saturate",
     )
     if transitions:
         group.add_argument(
@@ -77,16 +84,20 @@ def add_motion_options(parser: argparse.ArgumentParser, *, transitions: bool) ->
         )
 
 
-def motion_options(args: argparse.Namespace, vehicle) -> dict[str, Any]:
+def motion_options(args: argparse.Namespace, vehicle, program) -> dict[str, Any]:
     """The profile keywords of `twowheel_mj.physics.sim.simulate` the options describe, with the
-    acceleration limit resolved (for the JSON output too)."""
+    acceleration limit resolved for ``program`` (for the JSON output too) and
+    ``--allow-saturation``."""
     from twowheel_mj.utils.inputs import finite_number
 
     if args.max_accel is None:
-        accel = vehicle.params.accel_limit
+        from twowheel_mj.physics.servo import program_accel
+
+        accel = program_accel(vehicle.params, program.segments)
     else:  # checked whatever the profile, so a bad value is never silently ignored
         accel = finite_number("--max-accel", args.max_accel, "m/s^2", minimum=0.0, strict=True)
-    options = {"profile": args.profile, "start": args.start, "max_accel": accel}
+    options = {"profile": args.profile, "start": args.start, "max_accel": accel,
+               "allow_saturation": args.allow_saturation}  # fmt: skip
     if hasattr(args, "transition"):
         options["transition"] = args.transition
     return options

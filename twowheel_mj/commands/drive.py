@@ -39,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
     from twowheel_mj.analytic.motion import classify
     from twowheel_mj.analytic.segments import Program, Segment
     from twowheel_mj.physics import analysis
+    from twowheel_mj.physics.servo import steady_torques
     from twowheel_mj.physics.sim import simulate
     from twowheel_mj.physics.vehicle import Vehicle
 
@@ -62,10 +63,13 @@ def run(args: argparse.Namespace) -> int:
     program = Program(
         (segment,), half_width=vehicle.geometry.half_width, pose0=(0.0, 0.0, args.heading)
     )
-    motion = motion_options(args, vehicle)
+    motion = motion_options(args, vehicle, program)
     # A drive ends while it still holds its speeds (as the paper's runs): nothing brakes.
     trajectory = simulate(program, vehicle=vehicle, end="at-speed", **motion)
     steady = analysis.steady_state(trajectory, segment.v_left, segment.v_right)
+    slide = analysis.slide_of(trajectory)
+    need = max(abs(t) for t in steady_torques(vehicle.params, segment.v_left, segment.v_right))
+    limit = vehicle.params.servo_torque_limit
     # The kinematics of the commands sent: with the ramp's command time tau equal to the
     # duration, this is the paper's closed form at t = duration, to within the run's last
     # partial physics step (the run ends on a whole step).
@@ -90,8 +94,15 @@ def run(args: argparse.Namespace) -> int:
         "steady": steady.wheels_settled,
         "final_pose_paper": program.waypoints()[-1],
         "duration_run": float(trajectory.t[-1]),
+        "slid": slide is not None,
+        "slide": None if slide is None else {
+            "first": slide.first, "time": slide.time, "times": slide.times, "share": slide.share,
+        },
+        "steady_torque": need,
+        "torque_limit": limit,
+        "saturated": need > limit,
         **motion,
-    }
+    }  # fmt: skip
     if args.json:
         print(dumps(result))
         return 0
@@ -119,12 +130,34 @@ def run(args: argparse.Namespace) -> int:
         f"final pose measured  ({measured_end[0]:.4f}, {measured_end[1]:.4f}, "
         f"{measured_end[2]:.4f})"
     )
-    if not steady.wheels_settled:
+    if slide is not None:
+        print(slide_line(slide))
+    if need > limit:
+        print(
+            f"note: the servos sat at their torque limit: this motion needs {need:.4g} N m of "
+            f"steady wheel torque, the limit is {limit:.4g} N m (--allow-saturation)"
+        )
+    elif slide is None and not steady.wheels_settled:
         print(
             "note: the wheels had not settled at their commanded speed in the measuring window "
             "(start transient); the measured values are not steady-state: run longer"
         )
     return 0
+
+
+def slide_line(slide) -> str:
+    """One line saying that a run slid: which wheel first, when, and for how much of the run."""
+    which = "both wheels" if slide.first == "both" else f"the {slide.first} wheel first"
+    other = ""
+    if slide.first != "both":
+        late = slide.times[1] if slide.first == "left" else slide.times[0]
+        name = "right" if slide.first == "left" else "left"
+        other = f", the {name} at {late:.3f} s" if late == late else f", the {name} never"
+    return (
+        f"slid: {which} at t = {slide.time:.3f} s{other} (sliding in {slide.share[0]:.0%} / "
+        f"{slide.share[1]:.0%} of the samples, left / right); the measured R, yaw rate and "
+        "V_P are the slide's, the analytic ones rolling without slip"
+    )
 
 
 def _twist_or_wheels(args: argparse.Namespace) -> tuple[float, float] | None:

@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
             "speeds, so their path changes)"
         )
     timed_out: tuple[bool, ...] = (False,) * len(program.segments)
-    motion = motion_options(args, vehicle)
+    motion = motion_options(args, vehicle, program)
     if args.closed_loop is None:
         trajectory = simulate(program, vehicle=vehicle, **motion)
     else:
@@ -72,6 +72,10 @@ def run(args: argparse.Namespace) -> int:
 
         if args.start != "rest" or args.transition != "stop":
             raise ValueError("--closed-loop runs start at rest and stop between segments")
+        if not args.allow_saturation:
+            from twowheel_mj.physics.servo import check_holdable
+
+            check_holdable(vehicle.params, program.segments)
         run = simulate_closed_loop(
             program,
             vehicle=vehicle,
@@ -84,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         trajectory, timed_out = run.trajectory, run.timed_out
     planned, measured = analysis.segment_ends(trajectory, program)
     closure = analysis.closure_error(trajectory, program)
+    slide = analysis.slide_of(trajectory)
     if args.csv is not None:
         trajectory.to_csv(args.csv)
     video_from_args(args, trajectory, vehicle=vehicle, program=program)
@@ -101,6 +106,15 @@ def run(args: argparse.Namespace) -> int:
                     "path_length": program.path_length,
                     "timed_out_segments": [i for i, late in enumerate(timed_out) if late],
                     "closed_loop": args.closed_loop,
+                    "slid": slide is not None,
+                    "slide": None
+                    if slide is None
+                    else {
+                        "first": slide.first,
+                        "time": slide.time,
+                        "times": slide.times,
+                        "share": slide.share,
+                    },  # fmt: skip
                     **motion,
                 }
             )
@@ -130,4 +144,8 @@ def run(args: argparse.Namespace) -> int:
     late = [i for i, flag in enumerate(timed_out) if flag]
     if late:
         print(f"segments {late} ended on their timeout, not on their condition")
+    if slide is not None:
+        from twowheel_mj.commands.drive import slide_line
+
+        print(slide_line(slide).split("; the measured")[0])
     return 0

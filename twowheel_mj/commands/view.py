@@ -78,7 +78,11 @@ def run(args: argparse.Namespace) -> int:
     vehicle = Vehicle.build(vehicle_params(args))
     program, _ = plan_for(args.program, half_width=vehicle.geometry.half_width)
     check_program(program, vehicle)  # speeds beyond the servos: refused before any window
-    motion = motion_options(args, vehicle)
+    motion = motion_options(args, vehicle, program)
+    if not motion.pop("allow_saturation"):
+        from twowheel_mj.physics.servo import check_holdable
+
+        check_holdable(vehicle.params, program.segments)
     profile = profile_program(program, **motion)
     stepper = Stepper(vehicle=vehicle, control_period=args.control_period)
     if not has_display():  # every input checked first

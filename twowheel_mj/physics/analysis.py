@@ -15,11 +15,13 @@ from twowheel_mj.physics.trajectory import Trajectory
 __all__ = [
     "CaseRun",
     "CircleFit",
+    "Slide",
     "SteadyState",
     "closure_error",
     "fit_circle",
     "pose_errors",
     "segment_ends",
+    "slide_of",
     "reference_errors",
     "reference_trajectory",
     "steady_state",
@@ -242,3 +244,38 @@ def segment_ends(trajectory: Trajectory, program: Program) -> tuple[np.ndarray, 
 def closure_error(trajectory: Trajectory, program: Program) -> float:
     """Distance between the measured and the planned final position of P (m)."""
     return float(np.linalg.norm(trajectory.pose[-1, :2] - program.waypoints()[-1, :2]))
+
+
+@dataclasses.dataclass(frozen=True)
+class Slide:
+    """When a run's wheels slid: the slide model switched their contacts to sliding friction.
+
+    Attributes:
+      first: the wheel that slid first, ``"left"``, ``"right"`` or ``"both"`` (in one sample).
+      time: when it started (s).
+      times: each wheel's first sliding sample (s, left and right; NaN for one that never slid).
+      share: the share of the samples in which each wheel slid (left, right).
+    """
+
+    first: str
+    time: float
+    times: tuple[float, float]
+    share: tuple[float, float]
+
+
+def slide_of(trajectory: Trajectory) -> Slide | None:
+    """How ``trajectory`` slid, or None: no wheel slid (or the run had no slide model)."""
+    sliding = trajectory.sliding
+    if sliding is None or not sliding.any():
+        return None
+    times = []
+    for wheel in range(2):
+        hits = np.flatnonzero(sliding[:, wheel])
+        times.append(float(trajectory.t[hits[0]]) if hits.size else math.nan)
+    left, right = times
+    if left == right:
+        first = "both"
+    else:
+        first = "left" if math.isnan(right) or left < right else "right"
+    share = sliding.mean(axis=0)
+    return Slide(first, float(np.nanmin(times)), (left, right), (float(share[0]), float(share[1])))

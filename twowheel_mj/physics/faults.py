@@ -25,7 +25,8 @@ MAX_WHEEL_LIFT = 0.02
 """Default limit on a wheel centre's rise above its resting height (m) before a run is stopped.
 
 2 cm is ~6% of the paper vehicle's wheel radius: a wheel that high is off the ground (the vehicle
-tips, or its sliding wheels hop) and the kinematic model no longer describes it. None disables
+tips; under the former soft slide model, its sliding wheels hop) and the kinematic model no
+longer describes it. None disables
 the check (the slip sweeps record lift instead)."""
 
 MIN_UPRIGHT = math.cos(math.radians(45.0))
@@ -84,6 +85,7 @@ class LiftCheck:
         self.yaw_rate = slices["axle_angvel"].start + 2
         self.lift_index = [slices["left_wheel_pos"].start + 2, slices["right_wheel_pos"].start + 2]
         self.max_wheel_lift = max_wheel_lift
+        self.soft = vehicle.params.slide_model == "soft"
         self.rest_height: np.ndarray | None = None
         g = vehicle.geometry
         self.wheel_radius, self.half_width, self.com_offset = (
@@ -125,8 +127,8 @@ class LiftCheck:
             )
         high, low = (0, 1) if lift[i, 0] > lift[i, 1] else (1, 0)
         side, other = ("left", "right") if high == 0 else ("right", "left")
-        # A lifted wheel is a roll (tipping), the hop of wheels sliding sideways (measured up
-        # to 1.8 cm, docs/slip_study.md), or an over-stiff servo bouncing a light vehicle. The
+        # A lifted wheel is a roll (tipping) or an over-stiff servo bouncing a light vehicle;
+        # under the former soft slide model also the hop of sliding wheels (up to 35 mm). The
         # CoM acceleration the command asks for, beside both limits, says which: the measured
         # one is inflated by the bounce itself.
         v_left, v_right = ctrl[i] * self.wheel_radius
@@ -135,8 +137,9 @@ class LiftCheck:
         # The static limits ignore roll inertia and the caster (a ramped turn lifted a wheel at
         # 0.91 of the tip limit); only far below both is the turn ruled out.
         if accel >= TURN_FAULT_SHARE * min(self.tip_limit, self.slide_limit):
+            hop = ", or hopping as it slides (slide_model='soft')" if self.soft else ""
             cause = (
-                "the vehicle is tipping, or hopping as it slides; lower the lateral "
+                f"the vehicle is tipping (its roll lifts the wheel){hop}; lower the lateral "
                 "acceleration or com_height"
             )
         else:

@@ -6,6 +6,8 @@ of the same names call these); this module does not import it, as `params` impor
 
 from __future__ import annotations
 
+import math
+
 __all__ = [
     "ACCEL_SHARE",
     "DESIGN_FRICTION",
@@ -96,3 +98,85 @@ def accel_limit(p) -> float:
     spin = torque / (r * (p.yaw_inertia / (2 * p.half_width**2) + spin_mass))
     grip = p.friction * GRAVITY * (1.0 - p.caster_weight_share)
     return min(ACCEL_SHARE * min(straight, spin, grip), p.max_ramp_accel)
+
+
+def steady_torques(p, v_left: float, v_right: float) -> tuple[float, float]:
+    """Wheel torques (N m, left, right) that a steady constant-speed motion (V_L, V_R) (m/s)
+    needs of the servos, rolling without slip.
+
+    The centre of mass sits d = -m_c x_c / m behind the axle, so circling at omega it needs a
+    centripetal force at the CoM whose component along the heading the wheels must push:
+    F_L + F_R = m omega^2 d, and its lateral part m a (a = omega V_P) at the lever d turns the
+    chassis about P, which the wheels' difference holds: F_R - F_L = -m a d / L. The torques are
+    r F. A spin in place (a = 0) needs r m omega^2 d / 2 of each wheel: 131 N m at 5.5 m/s on
+    the paper car, against its 143 N m limit.
+    """
+    r, length, mass = p.wheel_radius, p.half_width, p.total_mass
+    behind = -p.chassis_mass * p.com_offset / mass
+    rate = (v_right - v_left) / (2.0 * length)
+    accel = rate * 0.5 * (v_left + v_right)
+    common = mass * rate * rate * behind
+    differential = mass * accel * behind / length
+    return (0.5 * r * (common + differential), 0.5 * r * (common - differential))
+
+
+def ramp_torques(p, v_left: float, v_right: float) -> tuple[float, float]:
+    """Wheel torque (N m, left, right) per m/s^2 of a ratio-preserving ramp into (V_L, V_R),
+    the acceleration given at the faster wheel's contact (the ramp profile's).
+
+    The wheels accelerate at a_i = A V_i / V_max; P at a_P = (a_L + a_R) / 2 and the heading at
+    alpha = (a_R - a_L) / (2 L), which take the forces m a_P / 2 -+ I_P alpha / (2 L) (I_P the
+    yaw inertia about P), and each wheel's spin I_w a_i / r^2 more (the servo feedforward's
+    model, `twowheel_mj.physics.feedforward`).
+    """
+    fastest = max(abs(v_left), abs(v_right))
+    if fastest == 0.0:
+        return (0.0, 0.0)
+    r, length = p.wheel_radius, p.half_width
+    a_left, a_right = v_left / fastest, v_right / fastest
+    push = p.total_mass * 0.25 * (a_left + a_right)
+    turn = p.yaw_inertia * (a_right - a_left) / (4.0 * length * length)
+    spin = p.wheel_spin_inertia / r
+    return (r * (push - turn) + spin * a_left, r * (push + turn) + spin * a_right)
+
+
+def program_accel(p, segments) -> float:
+    """The ramp acceleration (m/s^2) for a program of ``segments``: `accel_limit`, lowered
+    where the end of a ramp into a segment, its steady torque (`steady_torques`) plus the
+    ramp's (`ramp_torques`), would pass the servo limit. Only where ``max_accel`` is derived:
+    a given one is kept.
+
+    A 5.5 m/s spin on the paper car holds 131 N m steady: a ramp at the derived 1.78 m/s^2
+    asked 131 + 35 N m at its end and sat at the 143 N m limit for 0.7 s (P drifted 13 mm).
+    """
+    limit = accel_limit(p)
+    if p.max_accel is not None:
+        return limit
+    torque = servo_torque_limit(p)
+    for segment in segments:
+        steady = steady_torques(p, segment.v_left, segment.v_right)
+        per_accel = ramp_torques(p, segment.v_left, segment.v_right)
+        for need, slope in zip(steady, per_accel, strict=True):
+            room = torque - math.copysign(1.0, slope) * need
+            if slope != 0.0 and room > 0.0:
+                limit = min(limit, room / abs(slope))
+    return limit
+
+
+def check_holdable(p, segments) -> None:
+    """Refuse a program whose steady torque exceeds the servo limit, naming the first segment.
+
+    Raises:
+      ValueError: one line with the segment, the torque it needs and the limit.
+    """
+    torque = servo_torque_limit(p)
+    for i, segment in enumerate(segments):
+        left, right = steady_torques(p, segment.v_left, segment.v_right)
+        need = max(abs(left), abs(right))
+        if need > torque:
+            raise ValueError(
+                f"segments[{i}] (V_L = {segment.v_left:g}, V_R = {segment.v_right:g} m/s) needs "
+                f"{need:.4g} N m of steady wheel torque, beyond the servo limit {torque:.4g} N m "
+                f"(the turn's centripetal force at the centre of mass behind the axle); slow it "
+                f"down, or pass allow_saturation=True (--allow-saturation) to see it saturate"
+            )

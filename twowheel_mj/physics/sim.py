@@ -22,6 +22,7 @@ import numpy as np
 
 from twowheel_mj.analytic.profiles import profile_program
 from twowheel_mj.analytic.segments import Program
+from twowheel_mj.physics import servo
 from twowheel_mj.physics.assembly import build_trajectory
 from twowheel_mj.physics.engines import SETTLE_TIME, SingleEngine
 from twowheel_mj.physics.faults import MAX_WHEEL_LIFT, SimulationError, raise_on_warning
@@ -161,6 +162,7 @@ def plan_run(
     start: str = "rest",
     end: str = "rest",
     max_accel: float | None = None,
+    allow_saturation: bool = False,
 ) -> RunPlan:
     """Validate ``program`` for ``vehicle`` and turn it into steps and commands.
 
@@ -170,15 +172,21 @@ def plan_run(
       record_every: sample period (physics steps).
       profile, transition, start, end: the motion profile (`twowheel_mj.analytic.profiles`).
       max_accel: wheel acceleration limit of the ramp profile (m/s^2); default the vehicle's
-        `VehicleParams.accel_limit`.
+        `VehicleParams.accel_limit`, lowered for a program whose steady torque leaves the ramp
+        less room (`twowheel_mj.physics.servo.program_accel`).
+      allow_saturation: run a program whose steady torque exceeds the servo limit (refused by
+        default, `twowheel_mj.physics.servo.check_holdable`), to see the servos saturate.
 
     Raises:
-      ValueError: as `check_program`, a bad option, or a recording too large.
+      ValueError: as `check_program`, a steady torque beyond the servo limit, a bad option, or
+        a recording too large.
     """
     check_record_every(record_every)
     check_program(program, vehicle)
+    if not allow_saturation:
+        servo.check_holdable(vehicle.params, program.segments)
     if max_accel is None:
-        max_accel = vehicle.params.accel_limit
+        max_accel = servo.program_accel(vehicle.params, program.segments)
     command = profile_program(
         program, profile=profile, transition=transition, start=start, end=end,
         max_accel=max_accel,
@@ -233,6 +241,7 @@ def simulate(
     start: str = "rest",
     end: str = "rest",
     max_accel: float | None = None,
+    allow_saturation: bool = False,
 ) -> Trajectory:
     """Drive ``program`` open loop on the MuJoCo vehicle and record what the physics did.
 
@@ -255,20 +264,24 @@ def simulate(
       start: ``"rest"`` (default) or ``"at-speed"`` (in the first segment's steady motion).
       end: ``"rest"`` (default: ramp down to rest) or ``"at-speed"`` (stop recording while the
         last segment still holds its speeds).
-      max_accel: wheel acceleration limit (m/s^2); default the vehicle's ``accel_limit``.
+      max_accel: wheel acceleration limit (m/s^2); default the vehicle's ``accel_limit``, or
+        lower where the program's steady torque leaves the ramp less room.
+      allow_saturation: run a program whose steady wheel torque exceeds the servo limit
+        (refused by default, naming the segment, the torque and the limit).
 
     Returns:
       The `Trajectory`, t = 0 at the program's start, P placed at ``program.pose0``.
 
     Raises:
-      ValueError: bad arguments, speeds beyond the servo range (before running).
+      ValueError: bad arguments, speeds beyond the servo range or a steady torque beyond its
+        limit (before running).
       SimulationError: a MuJoCo warning (divergence, contact overflow...), a flip or a lifted
         wheel during the run, with the time and segment.
     """
     vehicle = _vehicle(params, vehicle)
     plan = plan_run(
         program, vehicle, record_every=record_every, profile=profile, transition=transition,
-        start=start, end=end, max_accel=max_accel,
+        start=start, end=end, max_accel=max_accel, allow_saturation=allow_saturation,
     )  # fmt: skip
     return run_plan(plan, vehicle, record_every=record_every, max_wheel_lift=max_wheel_lift)
 

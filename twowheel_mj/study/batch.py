@@ -156,8 +156,9 @@ def check_cases(cases: Sequence[Case], *, record_every: int = DEFAULT_RECORD_EVE
         if key not in probes:
             probes[key] = Vehicle.build(p)
         try:
+            # A sweep measures what the servos do, saturated or not.
             plan = plan_run(case.program(), probes[key], record_every=record_every,
-                            profile=CASE_PROFILE)  # fmt: skip
+                            profile=CASE_PROFILE, allow_saturation=True)  # fmt: skip
         except ValueError as error:
             raise ValueError(f"cases[{i}]: {error}") from None
         sizes.append(recorded_bytes(plan, probes[key], record_every))
@@ -206,7 +207,7 @@ def run_cases(
         try:
             plans.append(
                 plan_run(case.program(), vehicles[case.params], record_every=record_every,
-                         profile=CASE_PROFILE)
+                         profile=CASE_PROFILE, allow_saturation=True)
             )  # fmt: skip
         except ValueError as error:
             raise ValueError(f"cases[{i}]: {error}") from None
