@@ -36,7 +36,9 @@ import numpy as np
 
 from twowheel_mj.physics.vehicle import Vehicle
 
-__all__ = ["GRIP_CHECKS", "GRIP_SPEED", "ON_CONE", "SLIDE_SPEED", "SlideFriction"]
+__all__ = [
+    "GRIP_CHECKS", "GRIP_SPEED", "LONE_SLIDE_SPEED", "ON_CONE", "SLIDE_SPEED", "SlideFriction",
+]  # fmt: skip
 
 SLIDE_SPEED = 0.01
 """Slip speed of a wheel's contact point above which a wheel whose friction is on its cone (or
@@ -46,6 +48,17 @@ hop starts as soon as its friction saturates: on the paper car's (1, 7) m/s turn
 wheels lifted in 18 samples before and after the switch at 0.05 m/s, in none at 0.01 (0.005
 switches at the same step). Judged at the end of every stepping call (at most `record_every`
 steps, 10 ms at the defaults)."""
+
+LONE_SLIDE_SPEED = 0.1
+"""Slip speed (m/s) above which a wheel on its cone slides while the other wheel still grips
+with room (below it, both must be saturated, or the other off the floor or sliding).
+
+MuJoCo shares a turn's lateral force equally between the wheels, so the lighter inner wheel
+reaches its cone first; a tyre's share follows its load (cornering stiffness ~ load), and so
+does Drake's (docs/cross_engine.md): both wheels saturate together. Switching the inner wheel
+alone made the paper car at mu = 1 let go at 5.42 m/s^2, against Drake's 7.05; waiting for the
+other wheel, at 6.91 (-2%). A wheel spinning up on its own (a start on ice) still slides: its
+slip passes 0.1 m/s within milliseconds."""
 
 ON_CONE = 1e-3
 """A wheel's friction is on its cone when |F_t| >= (1 - ON_CONE) mu N: MuJoCo's elliptic cone
@@ -205,7 +218,11 @@ class SlideFriction:
         t1, t2 = sensordata[:, self.contact + 1], sensordata[:, self.contact + 2]
         on_cone = t1 * t1 + t2 * t2 >= ((1 - ON_CONE) * self.mu * normal) ** 2
         # Off the floor (no contact force) a wheel whose rim outruns the ground lands sliding.
-        start = ~self.sliding & (on_cone | (normal <= 0.0)) & (speed > SLIDE_SPEED)
+        airborne = normal <= 0.0
+        # A wheel on its cone beside one with room left slides only once its slip runs away.
+        partner = (on_cone | airborne | self.sliding)[:, ::-1]
+        start = (~self.sliding & (on_cone | airborne) & (speed > SLIDE_SPEED)
+                 & (partner | (speed > LONE_SLIDE_SPEED)))  # fmt: skip
         rows = judged[:, None]  # only the judged simulations' state moves
         calm = np.where(self.sliding & (speed < GRIP_SPEED), self.calm + 1, 0)
         self.calm = np.where(rows, calm, self.calm)
