@@ -23,6 +23,7 @@ from twowheel_mj.analytic import kinematics
 from twowheel_mj.analytic.motion import MotionType, classify
 from twowheel_mj.cli import main
 from twowheel_mj.paper import job, plots, runs
+from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.render.renderer import RenderError, open_renderer
 
@@ -193,10 +194,21 @@ def test_fig14_marks_every_case_and_fig18_draws_every_sample(paper):
 
 
 def test_a_case_the_physics_cannot_finish_is_reported_not_raised():
+    # A chassis 3 m high tips (limit 4.5 m/s^2) long before it slides: the run stops.
+    tall = Vehicle.build(VehicleParams(com_height=3.0))
+    result = runs.run_case(tall, 10.0, 5.0, 8.0, experiment="Fig. 2")
+    assert result.run.physics is None and "left the ground" in result.run.error
+    assert "tipping" in result.run.error and "hopping" not in result.run.error
+    assert result.lateral_accel > tall.geometry.lateral_accel_limit
+
+
+def test_fig2s_fastest_turn_slides_and_is_measured():
+    # 10.4 m/s^2 against the 7.43 the wheels hold: it slides, on its wheels, to the end. The
+    # former soft contact hopped its wheels 2 cm off the floor and the run was stopped.
     vehicle = Vehicle.build()
     result = runs.run_case(vehicle, 10.0, 5.0, 8.0, experiment="Fig. 2")
-    assert result.run.physics is None and "left the ground" in result.run.error
-    assert result.lateral_accel > vehicle.geometry.lateral_accel_limit
+    assert result.run.error == "" and result.run.physics.sliding.any()
+    assert result.run.physics.lift.max() < 0.002  # measured 0.0 mm: no hop
 
 
 @pytest.mark.parametrize("make", ["file", "under_file"])

@@ -128,7 +128,9 @@ def run_case(
     try:
         # Ramped from rest, ending while it still holds its speeds, as the paper's runs: the
         # physics is compared with the kinematics of the commands it was sent.
-        trajectory = simulate(program, vehicle=vehicle, end="at-speed")
+        # The paper's cases run whatever the servos can hold: some ask more steady torque than
+        # the limit (Fig. 9's (7.5, -5) m/s, 202 N m of 143): the report shows what happened.
+        trajectory = simulate(program, vehicle=vehicle, end="at-speed", allow_saturation=True)
     except SimulationError as error:
         run = analysis.CaseRun(v_left, v_right, plan, None, str(error))
         return CaseResult(experiment, run, None, None, 0, accel)

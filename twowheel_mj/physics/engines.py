@@ -74,6 +74,7 @@ class SingleEngine:
         model, data = self.model, self.data
         if self.slide is not None:
             self.slide.reset()
+            data.xfrc_applied[:] = 0.0  # a run that ended sliding leaves its last force
         place(data.qpos, self.vehicle.index.root_qpos_adr, pose0)
         mujoco.mj_forward(model, data)
         mujoco.mj_step(model, data, nstep=max(1, int(round(SETTLE_TIME / model.opt.timestep))))
@@ -253,6 +254,7 @@ class BatchEngine:
         if self.slide is not None:
             self.slide.reset()
             self.batch.set_models(self.slide.models)
+            self._xfrc[:] = 0.0
         batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
         qpos = batch.bind("qpos")
         root = self.vehicle.index.root_qpos_adr

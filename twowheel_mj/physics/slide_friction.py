@@ -40,6 +40,10 @@ __all__ = [
     "GRIP_CHECKS", "GRIP_SPEED", "LONE_SLIDE_SPEED", "ON_CONE", "SLIDE_SPEED", "SlideFriction",
 ]  # fmt: skip
 
+GRIP_CONDIM = 3
+"""The wheels' contact dimension while they grip: normal and two friction directions, as
+``models/twowheel.xml`` compiles them (no torsional or rolling friction)."""
+
 SLIDE_SPEED = 0.01
 """Slip speed of a wheel's contact point above which a wheel whose friction is on its cone (or
 that is off the floor) slides (m/s). The cone test tells a slide from the creep of a gripping
@@ -104,7 +108,8 @@ class SlideFriction:
         model, index = vehicle.model, vehicle.index
         self.models = list(models)
         self.geoms = np.array([index.left_wheel_geom, index.right_wheel_geom])
-        self.grip_condim = model.geom_condim[self.geoms].copy()
+        # Not read from the model: a run that ended sliding leaves condim 1 there.
+        self.grip_condim = np.full(2, GRIP_CONDIM)
         self.bodies = model.geom_bodyid[self.geoms].copy()
         if np.any(model.body_ipos[self.bodies] != 0.0):
             raise ValueError("slide friction needs each wheel's centre of mass at its centre")
