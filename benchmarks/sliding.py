@@ -39,6 +39,7 @@ import time
 import numpy as np
 
 from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.physics.faults import SimulationError
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
 from twowheel_mj.physics.vehicle import Vehicle
@@ -60,10 +61,13 @@ def turn(params: VehicleParams, lateral: float) -> tuple[float, float]:
 def measure(params: VehicleParams, v_left: float, v_right: float) -> dict:
     vehicle = Vehicle.build(params)
     program = Program((Segment(v_left, v_right, 4.0),), half_width=params.half_width)
-    trajectory = simulate(
-        program, vehicle=vehicle, start="at-speed", end="at-speed", record_every=1,
-        max_wheel_lift=None, allow_saturation=True,
-    )  # fmt: skip
+    try:
+        trajectory = simulate(
+            program, vehicle=vehicle, start="at-speed", end="at-speed", record_every=1,
+            max_wheel_lift=None, allow_saturation=True,
+        )  # fmt: skip
+    except SimulationError as error:  # a tip case may roll over: reported, not judged
+        return {"flipped": error.time}
     late = trajectory.t >= SKIP
     normal = trajectory.normal_force
     weight = vehicle.geometry.total_mass * GRAVITY
@@ -73,8 +77,13 @@ def measure(params: VehicleParams, v_left: float, v_right: float) -> dict:
         "sum_ok": float(np.mean(total <= 0.02)),
         "sum_worst": float(total.max()),
         "yaw": float(np.mean(trajectory.yaw_rate[late])),
+        # The first two samples share t = 0 (the settled state, then the first step's).
         "speed": float(
-            np.mean(np.hypot(*np.gradient(trajectory.pose[:, :2], trajectory.t, axis=0).T)[late])
+            np.mean(
+                np.hypot(*np.gradient(trajectory.pose[1:, :2], trajectory.t[1:], axis=0).T)[
+                    late[1:]
+                ]
+            )
         ),  # fmt: skip
         "lift": float(trajectory.lift[late].max()),
         "cone": None,
@@ -142,6 +151,11 @@ def main() -> int:
                         for dt in (0.002, 0.001)
                     }  # fmt: skip
                     r, fine = rows[0.002], rows[0.001]
+                    if "flipped" in r or "flipped" in fine:
+                        when = r.get("flipped", fine.get("flipped"))
+                        print(f"| {name} | {mu:g} | {k:g} | {model} | yes | flipped over at "
+                              f"{when:.3f} s |", flush=True)  # fmt: skip
+                        continue
                     cone = "-" if r["cone"] is None else f"{r['cone'][0]:.4f}-{r['cone'][1]:.4f}"
                     onset_text = "-"
                     if model == "coulomb":

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from twowheel_mj.analytic import kinematics
 from twowheel_mj.analytic.motion import classify
 from twowheel_mj.analytic.segments import Program, Segment
+from twowheel_mj.physics.servo import steady_torques
 from twowheel_mj.physics.sim import SimulationError, simulate
 from twowheel_mj.physics.vehicle import Vehicle
 
@@ -34,6 +35,11 @@ def test_simulate_completes_finite_or_refuses_up_front(vehicle, v_left, v_right,
         with pytest.raises(ValueError, match="beyond the wheel servo range"):
             simulate(program, vehicle=vehicle)
         return
+    need = max(abs(t) for t in steady_torques(vehicle.params, v_left, v_right))
+    if need > vehicle.params.servo_torque_limit:
+        with pytest.raises(ValueError, match="beyond the servo limit"):
+            simulate(program, vehicle=vehicle)
+        return
     # The CoM sits com_offset behind P, so it circles the centre at sqrt(R^2 + d^2): its
     # acceleration sqrt((V_P omega)^2 + (omega^2 d)^2) is what the tyres must hold.
     com_accel = kinematics.com_acceleration(v_left, v_right, 1.8, vehicle.geometry.com_offset)
@@ -41,7 +47,7 @@ def test_simulate_completes_finite_or_refuses_up_front(vehicle, v_left, v_right,
     try:
         trajectory = simulate(program, vehicle=vehicle, profile="step")  # its timing below
     except SimulationError as error:
-        # Physics may legitimately stop a violent run (a wheel hopping as it slides), saying
+        # Physics may legitimately stop a violent run (a tip, a flip), saying
         # when and where; a gentle one (no-slip regime, half the friction limit) must finish.
         assert not gentle, str(error)
         assert error.time >= 0 and error.segment == 0

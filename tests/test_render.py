@@ -1,6 +1,7 @@
 """Offscreen rendering (Mesa EGL in CI): frames, trails, videos on disk, and clear failures."""
 
 import dataclasses
+import math
 import os
 import subprocess
 import sys
@@ -260,7 +261,13 @@ def test_top_view_frames_the_run_and_its_scale_bar_is_true(small_square, square_
     runs = [np.diff(np.flatnonzero(np.diff(np.r_[0, row, 0]))).max(initial=0) for row in white]
     bar_px = max(runs[len(runs) // 2 :])  # the bar's rows: the lower half of the box
     assert bar_px == renderer.overlay.scale_bar_pixels()
-    assert renderer.overlay.scale_bar_metres() == 1.0  # 1, 2 or 5 x 10^k m: 20% of the 5 m across
+    # The longest 1, 2 or 5 x 10^k m within 20% of the width, on the scale measured above
+    # (0.5 m of the 1.0 m room: the run now spans 2.5 m across).
+    room = 0.2 * FRAMED.width * true_scale
+    assert renderer.overlay.scale_bar_metres() == pytest.approx(
+        max(step * 10.0 ** math.floor(math.log10(room)) for step in (1.0, 2.0, 5.0)
+            if step * 10.0 ** math.floor(math.log10(room)) <= room * 1.03)
+    )  # fmt: skip
     # 3%: a pixel of the 63 px bar is 1.6%, and the trails' ends as much again.
     assert bar_px * true_scale == pytest.approx(renderer.overlay.scale_bar_metres(), rel=0.03)
     # The track camera's perspective has no one scale: no bar.

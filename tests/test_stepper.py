@@ -280,9 +280,10 @@ def readme_block(marker: str) -> str:
 
 def test_the_readme_stepper_example_circles_at_r():
     """250 periods of (0.1 m/s, 0.5 rad/s) on the indoor robot: P circles at R = v / omega =
-    0.2 m (eq. 15). Fitted after the first second: radius 0.19999959 m measured, bound 0.1% (the
-    servo feedforward holds a steady turn to 0.03%); the step from rest shifts the centre by
-    4.6 mm from (0, 0.2) (the start transient), bound 1 cm."""
+    0.2 m (eq. 15). Fitted after the first second: radius 0.19999926 m measured, bound 0.1% (the
+    servo feedforward holds a steady turn to 0.03%); the ramped start shifts the centre by
+    1.1 mm from (0, 0.2), bound 3 mm. (Held as jumps, the first command bounced the robot 7.7 mm
+    off the floor and it landed sliding: 19 mm.)"""
     from twowheel_mj.physics.analysis import fit_circle
 
     namespace: dict = {}
@@ -291,4 +292,4 @@ def test_the_readme_stepper_example_circles_at_r():
     assert obs.time == pytest.approx(5.0 - 0.002)
     circle = fit_circle(trajectory.pose[50:, :2])
     assert circle.radius == pytest.approx(0.2, rel=1e-3)
-    assert np.hypot(circle.center[0], circle.center[1] - 0.2) < 0.01
+    assert np.hypot(circle.center[0], circle.center[1] - 0.2) < 3e-3
