@@ -182,8 +182,10 @@ def run_mujoco(p, v_left: float, v_right: float, duration: float, ramp: float,
 
     program = Program((Segment(v_left, v_right, duration - ramp / 2),), half_width=p.half_width)
     top = max(abs(v_left), abs(v_right))
+    # allow_saturation: the fastest slides ask more steady torque than the servos give, in both
+    # engines alike (the comparison is of what each does then).
     traj = simulate(program, p, max_wheel_lift=None, record_every=record_every, end="at-speed",
-                    max_accel=top / ramp)  # fmt: skip
+                    max_accel=top / ramp, allow_saturation=True)  # fmt: skip
     return from_trajectory(traj)
 
 
@@ -308,16 +310,7 @@ def onset(s: Samples, after: float = 0.5) -> list[tuple[float, float]]:
     """(time s, measured lateral acceleration m/s^2) when each wheel's slip first passes
     SLIP_THRESHOLD; the acceleration is the mean over the 5 samples up to the crossing (still
     gripping). (NaN, NaN) if never."""
-    slip = s.slip()
-    out = []
-    for k in range(2):
-        hits = np.flatnonzero((slip[:, k] > SLIP_THRESHOLD) & (s.t > after))
-        if not hits.size:
-            out.append((math.nan, math.nan))
-            continue
-        i = int(hits[0])
-        out.append((float(s.t[i]), float(np.mean(s.lateral_accel[max(i - 5, 0) : i + 1]))))
-    return out
+    return _first_events(s, s.slip() > SLIP_THRESHOLD, after)
 
 
 def flag_onset(s: Samples, after: float = 0.5) -> list[tuple[float, float]]:
@@ -326,9 +319,15 @@ def flag_onset(s: Samples, after: float = 0.5) -> list[tuple[float, float]]:
     without flags (Drake, the soft model)."""
     if s.sliding is None:
         return []
+    return _first_events(s, s.sliding, after)
+
+
+def _first_events(s: Samples, events: np.ndarray, after: float) -> list[tuple[float, float]]:
+    """Per wheel, (time, lateral acceleration) of its first event (``events`` (N, 2) bool)
+    after ``after`` s, the acceleration averaged over the 6 samples up to it; NaNs if none."""
     out = []
     for k in range(2):
-        hits = np.flatnonzero(s.sliding[:, k] & (s.t > after))
+        hits = np.flatnonzero(events[:, k] & (s.t > after))
         if not hits.size:
             out.append((math.nan, math.nan))
             continue

@@ -122,8 +122,8 @@ def test_friction_threshold_lies_between_the_two_predictions():
     on the floor (the Coulomb slide model) the vehicle slides below 0.42 and holds from it:
     0.40 and 0.41 slide (yaw-rate errors 19% and 6.5% measured; > 5%), 0.44 and 0.47 hold
     (0.38% and 0.00%; < 1%: at 0.44 the inner wheel's friction still sits on its cone, MuJoCo's
-    equal split of the lateral force, docs/cross_engine.md). The former soft contact slid up to 0.42 (its
-    hop), so the threshold read as the inner-wheel prediction."""
+    equal split of the lateral force, docs/cross_engine.md). The former soft contact slid up to
+    0.42 (its hop), so the threshold read as the inner-wheel prediction."""
     result = sweep.run_sweep(
         {"v_left": [2.0], "v_right": [5.0], "friction": [0.40, 0.41, 0.44, 0.47]},
         duration=8.0, ramp=3.0,
