@@ -63,10 +63,11 @@ def test_a_sliding_wheels_friction_is_on_its_cone(coulomb):
     # (measured 0.9999-1.0001, 5th-95th percentile, and 0.9995-1.0005 at the extremes).
     _, trajectory = coulomb
     normal = trajectory.normal_force
-    ratio = normal[:-1, :2] / normal[1:, :2]
     use = trajectory.sliding[1:] & (trajectory.t[1:, None] >= 0.5)
+    assert np.all(normal[1:, :2][use] > 0.0)
+    ratio = normal[:-1, :2][use] / normal[1:, :2][use]
     assert use.sum() > 1000
-    assert np.all(np.abs(ratio[use] - 1.0) < 0.03)
+    assert np.all(np.abs(ratio - 1.0) < 0.03)
 
 
 def test_the_soft_contact_hops_where_the_coulomb_model_holds():
@@ -96,8 +97,10 @@ def test_a_batch_slides_as_the_single_runs_do():
     cases = [sweep.Case(1.0, 5.0, 2.0, slippery), sweep.Case(2.0, 2.5, 2.0, slippery),
              sweep.Case(-1.0, 4.0, 2.0, slippery)]  # fmt: skip
     runs = sweep.run_cases(cases, nthread=2)
-    assert any(run.trajectory.sliding.any() for run in runs)
-    assert not runs[1].trajectory.sliding.any()
+    # All three slide at their staircase start (143 N m passes the 86 N m a wheel's friction
+    # holds at mu = 0.3), then at different times: the batch's per-simulation stepping is used.
+    assert all(run.trajectory.sliding.any() for run in runs)
+    assert len({run.trajectory.sliding.sum() for run in runs}) == 3
     for run in runs:
         alone = simulate(run.case.program(), run.case.params, max_wheel_lift=None,
                          profile="step", allow_saturation=True)  # fmt: skip

@@ -216,19 +216,21 @@ class SlideFriction:
           sensordata: the sensors of the step just taken, shape (nsim, nsensordata).
           among: the simulations to judge, shape (nsim,) bool; None: all.
         """
-        sx, sy, _ = self.contact_slip(qpos, qvel)
-        speed = np.sqrt(sx * sx + sy * sy)
         judged = self.enabled if among is None else self.enabled & among
+        rows = judged[:, None]  # only the judged simulations' state moves
         normal = sensordata[:, self.contact]
         t1, t2 = sensordata[:, self.contact + 1], sensordata[:, self.contact + 2]
         on_cone = t1 * t1 + t2 * t2 >= ((1 - ON_CONE) * self.mu * normal) ** 2
         # Off the floor (no contact force) a wheel whose rim outruns the ground lands sliding.
         airborne = normal <= 0.0
+        if not ((on_cone | airborne | self.sliding) & rows).any():
+            return np.zeros(0, dtype=np.int64)  # every wheel grips with room: nothing to judge
+        sx, sy, _ = self.contact_slip(qpos, qvel)
+        speed = np.sqrt(sx * sx + sy * sy)
         # A wheel on its cone beside one with room left slides only once its slip runs away.
         partner = (on_cone | airborne | self.sliding)[:, ::-1]
         start = (~self.sliding & (on_cone | airborne) & (speed > SLIDE_SPEED)
                  & (partner | (speed > LONE_SLIDE_SPEED)))  # fmt: skip
-        rows = judged[:, None]  # only the judged simulations' state moves
         calm = np.where(self.sliding & (speed < GRIP_SPEED), self.calm + 1, 0)
         self.calm = np.where(rows, calm, self.calm)
         # A slip that turned back since the last check overshot: mu N against it was more than
