@@ -8,7 +8,7 @@ to generate some motion in the normal direction" (MuJoCo's Computation chapter).
 paper car, a wheel sliding at slip speed s leaves the floor at about mu s (0.8 m/s at a 2.2 m/s
 slip, mu = 0.3), flies 50-100 ms and lands at 40-60 times its static load: the wheels hop.
 No setting of the soft contact removes it without turning Coulomb friction into viscous drag
-(`benchmarks/contact_study.py`, docs/contact_model.md).
+(the one-variable scans in docs/contact_model.md).
 
 So the model switches a wheel between two regimes, each where it is right:
 
@@ -21,8 +21,9 @@ So the model switches a wheel between two regimes, each where it is right:
 
 A wheel starts to slide when its contact point slips faster than `SLIDE_SPEED` with its friction
 on the cone (the contact sensor's tangential force within `ON_CONE` of mu N) or with the wheel
-off the floor (it lands sliding); it grips again when its slip has stayed below `GRIP_SPEED` for
-`GRIP_CHECKS` checks. The same arithmetic serves one simulation or a batch: all
+off the floor (it lands sliding); beside a wheel that still grips with room, only once its slip
+passes `LONE_SLIDE_SPEED`. It grips again when its slip turns back, or has stayed below
+`GRIP_SPEED` for `GRIP_CHECKS` checks. The same arithmetic serves one simulation or a batch: all
 arrays have a leading simulation axis, and each element is computed with the same elementwise
 operations in both (so a batch equals the single runs bit for bit).
 """
