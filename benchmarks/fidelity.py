@@ -59,7 +59,8 @@ def run_turn(vehicle: Vehicle, v_left: float, v_right: float, heading: float) ->
         "no_slip": max(lateral, com_lateral) < 0.5 * vehicle.geometry.lateral_accel_limit,
     }
     try:
-        trajectory = simulate(program, vehicle=vehicle)
+        # The paper's cases run whatever the servos hold (Figs. 8-9 ask 202 N m of 143).
+        trajectory = simulate(program, vehicle=vehicle, allow_saturation=True)
     except SimulationError as error:
         row["error"] = str(error)
         return row

@@ -84,7 +84,9 @@ def run_turn(vehicle: Vehicle, v_left: float, v_right: float, heading: float) ->
     row = {"radius": radius, "duration": duration}
     for profile in PROFILES:
         try:
-            trajectory = simulate(program, vehicle=vehicle, profile=profile)
+            trajectory = simulate(
+                program, vehicle=vehicle, profile=profile, allow_saturation=True
+            )  # the paper's cases, as they are
         except SimulationError as error:
             row[profile] = {"error": str(error)}
             continue
