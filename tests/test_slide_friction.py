@@ -144,3 +144,45 @@ def test_a_fast_spin_ramps_inside_the_servo_limit():
     program = Program((Segment(-5.5, 5.5, 12.0),), half_width=1.8)
     trajectory = simulate(program, VehicleParams.paper(), end="at-speed")
     assert np.hypot(*trajectory.pose[-1, :2]) < 2e-3
+
+
+def test_slip_and_force_against_mujocos_own_kinematics():
+    # The slip velocity is worked out from qpos and qvel by hand (rotation, lever, spin): compare
+    # it with MuJoCo's own velocity of the wheel's point on the floor (mj_jac), on a state with
+    # every term awake (heading, roll and pitch, yaw, spin off the rolling speed). Then the
+    # force: mu N against that slip, its torque that of the force at the contact point.
+    import mujoco
+
+    from twowheel_mj.physics.engines import SingleEngine
+
+    params = dataclasses.replace(VehicleParams.paper(), friction=MU)
+    vehicle = Vehicle.build(params)
+    engine = SingleEngine(vehicle, max_wheel_lift=None)
+    engine.settle((0.3, -0.2, 0.7))
+    engine.set_motion(2.0, 5.0)
+    model, data, index, slide = vehicle.model, engine.data, vehicle.index, engine.slide
+    root = index.root_qvel_adr
+    data.qvel[root + 3 : root + 5] = (0.05, -0.03)  # roll and pitch rates
+    data.qvel[index.left_wheel_qvel_adr] += 1.5  # spinning 0.5 m/s faster than it rolls
+    mujoco.mj_step(model, data, nstep=3)
+    mujoco.mj_forward(model, data)
+    sx, sy, height = slide.contact_slip(data.qpos[None], data.qvel[None])
+    jacp = np.zeros((3, model.nv))
+    for wheel, body in enumerate(slide.bodies):
+        point = data.xpos[body] - np.array([0.0, 0.0, height[0, wheel]])
+        mujoco.mj_jac(model, data, jacp, None, point, body)
+        expected = jacp @ data.qvel
+        np.testing.assert_allclose([sx[0, wheel], sy[0, wheel]], expected[:2], atol=1e-12)
+    # Not a trivial zero: the spun wheel still slips 0.11 m/s after the servo's 3 steps.
+    assert np.hypot(sx[0, 0], sy[0, 0]) > 0.05
+    slide.sliding[:] = True
+    forces = slide.forces(data.qpos[None], data.qvel[None], data.sensordata[None])[0]
+    normal = data.sensordata[slide.contact]
+    for wheel in range(2):
+        force, torque = forces[wheel, :3], forces[wheel, 3:]
+        slip = np.array([sx[0, wheel], sy[0, wheel], 0.0])
+        np.testing.assert_allclose(np.linalg.norm(force), MU * normal[wheel], rtol=1e-12)
+        np.testing.assert_allclose(force, -MU * normal[wheel] * slip / np.linalg.norm(slip),
+                                   rtol=1e-12, atol=1e-9)  # fmt: skip
+        lever = np.array([0.0, 0.0, -height[0, wheel]])
+        np.testing.assert_allclose(torque, np.cross(lever, force), rtol=1e-12, atol=1e-9)

@@ -169,3 +169,30 @@ def jsonable(value: Any) -> Any:
 
 def dumps(value: Any) -> str:
     return json.dumps(jsonable(value), allow_nan=False)
+
+
+def slide_fields(slide) -> dict[str, Any]:
+    """The ``--json`` fields of how a run slid (`twowheel_mj.physics.analysis.Slide`, or None)."""
+    if slide is None:
+        return {"slid": False, "slide": None}
+    return {"slid": True, "slide": {"first": slide.first, "time": slide.time,
+                                    "times": slide.times, "share": slide.share}}  # fmt: skip
+
+
+def slide_line(slide, *, measured: bool) -> str:
+    """One line saying that a run slid: which wheel first, when, and for how much of the run;
+    ``measured``: add that the measured R, yaw rate and V_P printed above are the slide's."""
+    which = "both wheels" if slide.first == "both" else f"the {slide.first} wheel first"
+    other = ""
+    if slide.first != "both":
+        late = slide.times[1] if slide.first == "left" else slide.times[0]
+        name = "right" if slide.first == "left" else "left"
+        other = f", the {name} at {late:.3f} s" if not math.isnan(late) else f", the {name} never"
+    line = (
+        f"slid: {which} at t = {slide.time:.3f} s{other} (sliding in {slide.share[0]:.0%} / "
+        f"{slide.share[1]:.0%} of the samples, left / right)"
+    )
+    if measured:
+        line += "; the measured R, yaw rate and V_P are the slide's, the analytic ones rolling "
+        line += "without slip"
+    return line

@@ -10,6 +10,8 @@ from twowheel_mj.commands._common import (
     check_outputs,
     dumps,
     motion_options,
+    slide_fields,
+    slide_line,
     vehicle_params,
 )
 from twowheel_mj.commands._video import add_video_options, video_from_args
@@ -94,10 +96,7 @@ def run(args: argparse.Namespace) -> int:
         "steady": steady.wheels_settled,
         "final_pose_paper": program.waypoints()[-1],
         "duration_run": float(trajectory.t[-1]),
-        "slid": slide is not None,
-        "slide": None if slide is None else {
-            "first": slide.first, "time": slide.time, "times": slide.times, "share": slide.share,
-        },
+        **slide_fields(slide),
         "steady_torque": need,
         "torque_limit": limit,
         "saturated": need > limit,
@@ -131,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
         f"{measured_end[2]:.4f})"
     )
     if slide is not None:
-        print(slide_line(slide))
+        print(slide_line(slide, measured=True))
     if need > limit:
         print(
             f"note: the servos sat at their torque limit: this motion needs {need:.4g} N m of "
@@ -143,21 +142,6 @@ def run(args: argparse.Namespace) -> int:
             "(start transient); the measured values are not steady-state: run longer"
         )
     return 0
-
-
-def slide_line(slide) -> str:
-    """One line saying that a run slid: which wheel first, when, and for how much of the run."""
-    which = "both wheels" if slide.first == "both" else f"the {slide.first} wheel first"
-    other = ""
-    if slide.first != "both":
-        late = slide.times[1] if slide.first == "left" else slide.times[0]
-        name = "right" if slide.first == "left" else "left"
-        other = f", the {name} at {late:.3f} s" if late == late else f", the {name} never"
-    return (
-        f"slid: {which} at t = {slide.time:.3f} s{other} (sliding in {slide.share[0]:.0%} / "
-        f"{slide.share[1]:.0%} of the samples, left / right); the measured R, yaw rate and "
-        "V_P are the slide's, the analytic ones rolling without slip"
-    )
 
 
 def _twist_or_wheels(args: argparse.Namespace) -> tuple[float, float] | None:

@@ -13,6 +13,8 @@ from twowheel_mj.commands._common import (
     dumps,
     motion_options,
     note,
+    slide_fields,
+    slide_line,
     vehicle_params,
 )
 from twowheel_mj.commands._video import add_video_options, video_from_args
@@ -106,15 +108,7 @@ def run(args: argparse.Namespace) -> int:
                     "path_length": program.path_length,
                     "timed_out_segments": [i for i, late in enumerate(timed_out) if late],
                     "closed_loop": args.closed_loop,
-                    "slid": slide is not None,
-                    "slide": None
-                    if slide is None
-                    else {
-                        "first": slide.first,
-                        "time": slide.time,
-                        "times": slide.times,
-                        "share": slide.share,
-                    },  # fmt: skip
+                    **slide_fields(slide),
                     **motion,
                 }
             )
@@ -145,7 +139,5 @@ def run(args: argparse.Namespace) -> int:
     if late:
         print(f"segments {late} ended on their timeout, not on their condition")
     if slide is not None:
-        from twowheel_mj.commands.drive import slide_line
-
-        print(slide_line(slide).split("; the measured")[0])
+        print(slide_line(slide, measured=False))
     return 0

@@ -16,8 +16,8 @@ So the model switches a wheel between two regimes, each where it is right:
   impratio that keep rolling exact (0.000% median radius error);
 - sliding: the wheel-floor contact becomes normal-only (condim 1) and Coulomb friction
   F = -mu N v_t / |v_t| is applied at the contact point as an external force, N the wheel's
-  normal force (its touch sensor, one physics step old) and v_t the slip velocity of the wheel's
-  contact point, computed from qpos and qvel.
+  normal force (its contact sensor's, one physics step old) and v_t the slip velocity of the
+  wheel's contact point, computed from qpos and qvel.
 
 A wheel starts to slide when its contact point slips faster than `SLIDE_SPEED` with its friction
 on the cone (the contact sensor's tangential force within `ON_CONE` of mu N) or with the wheel
@@ -129,7 +129,6 @@ class SlideFriction:
         self.kv = np.array([m.actuator_gainprm[self.motors, 0] for m in self.models])  # (nsim, 2)
         self.torque = np.array([m.actuator_forcerange[self.motors, 1] for m in self.models])
         slices = vehicle.sensor_slices()
-        self.touch = np.array([slices["left_wheel_touch"].start, slices["right_wheel_touch"].start])
         self.contact = np.array(
             [slices["left_wheel_contact"].start, slices["right_wheel_contact"].start]
         )
@@ -259,7 +258,7 @@ class SlideFriction:
         about the wheel's centre of mass)."""
         sx, sy, height = self.contact_slip(qpos, qvel)
         speed = np.sqrt(sx * sx + sy * sy)
-        normal = np.maximum(sensordata[:, self.touch], 0.0)
+        normal = np.maximum(sensordata[:, self.contact], 0.0)
         scale = np.where(self.sliding & (speed > 0.0), self.mu * normal, 0.0)
         scale = scale / np.where(speed > 0.0, speed, 1.0)
         fx, fy = -scale * sx, -scale * sy
