@@ -248,6 +248,8 @@ class _SegmentController:
         self._theta0 = theta0
         self._radius = wheel_radius
         self._half_width = half_width
+        # Each segment's omega (eq. 7), once: the end checks read it every physics step.
+        self._yaw_rates = [item.segment.yaw_rate(half_width) for item in self.segments]
         self._dt = timestep
         self._gain = heading_gain
         self._timeout_factor = timeout_factor
@@ -295,7 +297,7 @@ class _SegmentController:
             lead = abs(segment.center_speed()) * self._lead
             return distance - d0 + lead >= end.distance
         if isinstance(end, HeadingChange):
-            lead = abs(segment.yaw_rate(self._half_width)) * self._lead
+            lead = abs(self._yaw_rates[self.segment]) * self._lead
             progress = math.copysign(1.0, end.change) * (theta - theta_start)
             return progress + lead >= abs(end.change)
         if isinstance(end, Arrive):
@@ -327,7 +329,7 @@ class _SegmentController:
         x, y, theta, distance = self._judged()
         t0, d0, theta_start = self._start
         end, segment = item.end, item.segment
-        speed, rate = abs(segment.center_speed()), abs(segment.yaw_rate(self._half_width))
+        speed, rate = abs(segment.center_speed()), abs(self._yaw_rates[self.segment])
         in_flight = self._scale * self._dt
         if isinstance(end, Distance) and speed > 0:
             return (end.distance - (distance - d0)) / speed - in_flight

@@ -125,6 +125,7 @@ class Stepper:
         self.half_width = geometry.half_width
         self.wheel_radius = geometry.wheel_radius
         self.max_wheel_speed = geometry.max_wheel_speed * geometry.wheel_radius  # m/s
+        self._limit = self.max_wheel_speed * (1 + 1e-12)  # as `_checked_speeds` allows
         # The heading is unwrapped between observations (and samples): neither may be long
         # enough for the fastest spin, omega = V_max / L, to turn half a revolution.
         longest = math.pi * self.half_width / self.max_wheel_speed
@@ -224,21 +225,29 @@ class Stepper:
           ValueError: a command that is not a finite number or beyond the servo range (named),
             an ``until`` not ahead of the current step, stepping before `reset` or after a fault.
         """
-        loop = self._ready()
-        command = self._checked_speeds(v_left, v_right, "wheel speed command")
+        loop = self._loop
+        if loop is None or self.fault is not None:
+            loop = self._ready()  # raises
+        limit = self._limit
+        # Floats within the servo range pass at once (a NaN fails the comparison and, with an
+        # int or a numpy number, meets the named checks).
+        fast = type(v_left) is float and type(v_right) is float
+        if not (fast and -limit <= v_left <= limit and -limit <= v_right <= limit):
+            v_left, v_right = self._checked_speeds(v_left, v_right, "wheel speed command")
         if segment is not None:
             self._segment = integer("segment", segment, minimum=0)
         n = self.control_steps - loop.step % self.control_steps  # to the clock's next tick
         if until is not None:
             n = min(n, self._steps_until(until))
-        previous, self._command = self._command, command
+        previous, self._command = self._command, (v_left, v_right)
         try:
             if self.hold == "step":
-                loop.send(np.array(command) / self.wheel_radius, None, self._segment)
+                r = self.wheel_radius
+                loop.send((v_left / r, v_right / r), None, self._segment)
                 loop.advance(n)
             else:  # a straight line from the last setpoint to this one over the period
                 start = np.array(previous) / self.wheel_radius
-                change = np.array(command) / self.wheel_radius - start
+                change = np.array((v_left, v_right)) / self.wheel_radius - start
                 accel = change / (n * loop.dt)  # rad/s^2, for the servo's feedforward
                 for i in range(1, n + 1):
                     loop.send(start + change * (i / n), accel, self._segment)
@@ -300,24 +309,29 @@ class Stepper:
 
     def observation(self) -> Observation:
         """The state now (see `Observation`)."""
-        self._require_reset()
-        values = self._engine.sensordata[self._gather]
-        x, y, w, qx, qy, qz, vx, vy, rate = values[:9].tolist()
+        loop = self._require_reset()
+        x, y, w, qx, qy, qz, vx, vy, rate, *wheels, lift_left, lift_right = self._engine.sensordata[
+            self._gather
+        ].tolist()
         yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))  # `yaw_of`
         # Continuous heading: the branch nearest the previous observation's (a period turns
         # less than pi, checked at construction).
         heading = yaw + 2.0 * math.pi * round((self._heading - yaw) / (2.0 * math.pi))
         self._heading = heading
         speed = vx * math.cos(heading) + vy * math.sin(heading)
+        rest = self._engine._faults.rest_height
+        # One array for the whole observation; each field is a view of its own part of it.
+        out = np.array([x, y, heading, speed, rate, *wheels, lift_left - float(rest[0]),
+                        lift_right - float(rest[1]), *self._command])  # fmt: skip
         return Observation(
-            time=self.time,
-            pose=np.array([x, y, heading]),
-            twist=np.array([speed, rate]),
-            wheel_angle=values[9:11],
-            wheel_speed=values[11:13],
-            normal_force=values[13:16],
-            lift=values[16:18] - self._engine._faults.rest_height,
-            command=np.array(self._command),
+            max(loop.step - 1, 0) * loop.dt,  # `time`
+            out[0:3],
+            out[3:5],
+            out[5:7],
+            out[7:9],
+            out[9:12],
+            out[12:14],
+            out[14:16],
         )
 
     def trajectory(self) -> Trajectory:

@@ -84,6 +84,8 @@ class LiftCheck:
         self.linvel = slices["axle_linvel"]
         self.yaw_rate = slices["axle_angvel"].start + 2
         self.lift_index = [slices["left_wheel_pos"].start + 2, slices["right_wheel_pos"].start + 2]
+        q = self.quat.start
+        self._fine_index = np.array([q + 1, q + 2, *self.lift_index])  # `fine`'s rows
         self.max_wheel_lift = max_wheel_lift
         self.soft = vehicle.params.slide_model == "soft"
         self.rest_height: np.ndarray | None = None
@@ -99,14 +101,13 @@ class LiftCheck:
 
     def fine(self, row: np.ndarray) -> bool:
         """True when one sensordata row is upright with both wheels down (plain floats)."""
-        q = self.quat.start
-        if not 1.0 - 2.0 * (row[q + 1] ** 2 + row[q + 2] ** 2) >= MIN_UPRIGHT:
+        qx, qy, left, right = row[self._fine_index].tolist()  # one gather, then floats
+        if not 1.0 - 2.0 * (qx * qx + qy * qy) >= MIN_UPRIGHT:
             return False
         if self.max_wheel_lift is None:
             return True
-        left, right = self.lift_index
         limit, rest = self.max_wheel_lift, self.rest_height
-        return bool(row[left] - rest[0] <= limit and row[right] - rest[1] <= limit)
+        return left - float(rest[0]) <= limit and right - float(rest[1]) <= limit
 
     def first_fault(self, rows: np.ndarray, ctrl: np.ndarray) -> tuple[int, str] | None:
         """(row index, message) of the first flipped or lifted row among ``rows`` (k, nsd),

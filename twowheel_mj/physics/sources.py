@@ -8,12 +8,13 @@ asks a `Controller` after every physics step.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Protocol
 
 import numpy as np
 
 from twowheel_mj.physics.faults import SimulationError
-from twowheel_mj.physics.vehicle import Vehicle, yaw_of
+from twowheel_mj.physics.vehicle import Vehicle
 
 __all__ = [
     "CommandSource",
@@ -60,8 +61,9 @@ class Schedule:
     accels: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        self._starts = [int(v) for v in self.starts]
-        self._segments = [int(v) for v in self.segment]
+        # Plain ints for the per-piece loop (tolist: one C call, not a Python loop per piece).
+        self._starts = np.asarray(self.starts, dtype=np.int64).tolist()
+        self._segments = np.asarray(self.segment, dtype=np.int64).tolist()
         self._piece = -1
         self.done = self._starts[-1] == 0
         self._next_piece()
@@ -130,6 +132,9 @@ class ControllerSource:
         self._pos, self._quat = slices["axle_pos"], slices["axle_quat"]
         self._left = slices["left_wheel_angle"].start
         self._right = slices["right_wheel_angle"].start
+        self._reading_index = np.array([self._pos.start, self._pos.start + 1,
+                                        *range(self._quat.start, self._quat.stop), self._left,
+                                        self._right])  # fmt: skip
         self.controller = controller
         self._dt = timestep
         self._max_steps = max_steps
@@ -138,9 +143,10 @@ class ControllerSource:
         self.done = False
 
     def _reading(self, sensordata: np.ndarray):
-        p = sensordata[self._pos]
-        pose = (float(p[0]), float(p[1]), float(yaw_of(sensordata[self._quat])))
-        return pose, (float(sensordata[self._left]), float(sensordata[self._right]))
+        x, y, w, qx, qy, qz, left, right = sensordata[self._reading_index].tolist()
+        # `yaw_of` in plain floats (the same operations: bit for bit), once per physics step
+        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        return (x, y, yaw), (left, right)
 
     def start(self, sensordata: np.ndarray) -> None:
         """Show the controller the settled state (time 0)."""
