@@ -319,10 +319,10 @@ class Stepper:
         heading = yaw + 2.0 * math.pi * round((self._heading - yaw) / (2.0 * math.pi))
         self._heading = heading
         speed = vx * math.cos(heading) + vy * math.sin(heading)
-        rest = self._engine._faults.rest_height
+        rest_left, rest_right = self._engine._faults.rest_floats
         # One array for the whole observation; each field is a view of its own part of it.
-        out = np.array([x, y, heading, speed, rate, *wheels, lift_left - float(rest[0]),
-                        lift_right - float(rest[1]), *self._command])  # fmt: skip
+        out = np.array([x, y, heading, speed, rate, *wheels, lift_left - rest_left,
+                        lift_right - rest_right, *self._command])  # fmt: skip
         return Observation(
             max(loop.step - 1, 0) * loop.dt,  # `time`
             out[0:3],

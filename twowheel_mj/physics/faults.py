@@ -88,7 +88,7 @@ class LiftCheck:
         self._fine_index = np.array([q + 1, q + 2, *self.lift_index])  # `fine`'s rows
         self.max_wheel_lift = max_wheel_lift
         self.soft = vehicle.params.slide_model == "soft"
-        self.rest_height: np.ndarray | None = None
+        self.rest_height = None  # set by the engine once settled
         g = vehicle.geometry
         self.wheel_radius, self.half_width, self.com_offset = (
             g.wheel_radius,
@@ -99,6 +99,17 @@ class LiftCheck:
         # Static roll over the outer wheel: the inner wheel unloads at a = g (1 - f_c) L / h.
         self.tip_limit = g.gravity * (1.0 - g.caster_share) * g.half_width / g.com_height
 
+    @property
+    def rest_height(self) -> np.ndarray | None:
+        """Wheel centres' heights at rest (left, right) (m), or None before the engine settles."""
+        return self._rest_height
+
+    @rest_height.setter
+    def rest_height(self, value: np.ndarray | None) -> None:
+        self._rest_height = value
+        # The same two heights as floats, for the checks made once per control period.
+        self.rest_floats = None if value is None else (float(value[0]), float(value[1]))
+
     def fine(self, row: np.ndarray) -> bool:
         """True when one sensordata row is upright with both wheels down (plain floats)."""
         qx, qy, left, right = row[self._fine_index].tolist()  # one gather, then floats
@@ -106,8 +117,8 @@ class LiftCheck:
             return False
         if self.max_wheel_lift is None:
             return True
-        limit, rest = self.max_wheel_lift, self.rest_height
-        return left - float(rest[0]) <= limit and right - float(rest[1]) <= limit
+        limit, (rest_left, rest_right) = self.max_wheel_lift, self.rest_floats
+        return left - rest_left <= limit and right - rest_right <= limit
 
     def first_fault(self, rows: np.ndarray, ctrl: np.ndarray) -> tuple[int, str] | None:
         """(row index, message) of the first flipped or lifted row among ``rows`` (k, nsd),
