@@ -21,11 +21,12 @@ from figure_checks import (
     draws,
     xy_panels,
 )
+from PIL import Image
 
 from twowheel_mj.analytic import kinematics
 from twowheel_mj.analytic.motion import MotionType, classify
 from twowheel_mj.cli import main
-from twowheel_mj.paper import job, plots, runs
+from twowheel_mj.paper import figure_parts, job, plots, runs
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.vehicle import Vehicle
 from twowheel_mj.render.renderer import RenderError, open_renderer
@@ -43,9 +44,9 @@ def paper(tmp_path_factory):
     figures, cases, paths = {}, [], []
     save, run_case, run_path = plots.save, runs.run_case, runs.run_path
 
-    def keep_figure(figure, path):
+    def keep_figure(figure, path, **options):
         figures[str(path).rsplit("/", 1)[-1]] = figure
-        return save(figure, path)
+        return save(figure, path, **options)
 
     def keep_case(*args, **kwargs):
         cases.append(run_case(*args, **kwargs))
@@ -356,12 +357,17 @@ def test_report_sets_every_figure_beside_the_papers_description(paper):
 
 
 def test_every_figure_is_print_ready(paper):
-    # 300 dpi PNG with an SVG beside it, no text under 9 pt (the panel titles were 7-8 pt),
-    # every legend entry drawn ("kinematics (dashed)" was in Figs 5 and 7's legends with no
-    # dashed line in them).
-    checked = {name: check_print_ready(figure, paper["out"] / name)
-               for name, figure in paper["figures"].items()}  # fmt: skip
+    # No text under 9 pt (the panel titles were 7-8 pt), every legend entry drawn
+    # ("kinematics (dashed)" was in Figs 5 and 7's legends with no dashed line in them). The
+    # quick job writes drafts (100 dpi, no SVG); the full job's 300 dpi PNG and SVG are
+    # `plots.save`'s, checked in test_plots.py.
+    checked = {name: check_print_ready(figure) for name, figure in paper["figures"].items()}
     assert len(checked) == 8 and all(checked.values()), checked
+    for name in paper["figures"]:
+        with Image.open(paper["out"] / name) as image:
+            assert round(image.info["dpi"][0]) == figure_parts.DRAFT_DPI, name
+        assert not (paper["out"] / name).with_suffix(".svg").exists(), name
+    assert "drafts (`--quick`" in (paper["out"] / "report.md").read_text()
 
 
 def test_every_case_panel_shows_its_closed_form_and_arrows_on_its_physics(paper):

@@ -25,7 +25,7 @@ from twowheel_mj.analytic import kinematics
 from twowheel_mj.analytic.motion import classify
 from twowheel_mj.analytic.programs import bowtie
 from twowheel_mj.analytic.segments import Program, Segment
-from twowheel_mj.paper import plots
+from twowheel_mj.paper import figure_parts, plots
 from twowheel_mj.physics.analysis import CaseRun
 from twowheel_mj.physics.sim import simulate
 from twowheel_mj.physics.vehicle import Vehicle
@@ -250,6 +250,17 @@ def test_path_figure_without_physics_draws_the_plan_and_says_why(bowtie_run, tmp
     plan = program.sample(0.05)
     assert draws(figure.axes[0], *plan.pose[:, :2].T)
     assert any("flipped" in text.get_text() for text in figure.axes[0].texts)
+
+
+def test_a_draft_is_a_screen_png_alone_and_leaves_no_stale_svg(tmp_path):
+    # `paper --quick`'s figures: DRAFT_DPI, no SVG; an SVG a full run left beside the PNG goes
+    # (else the folder would hold a print SVG that disagrees with its draft PNG).
+    figure = plots.motion_type_map(caption="x")
+    (tmp_path / "x.svg").write_text("<svg/>")
+    png = plots.save(figure, tmp_path / "x.png", draft=True)
+    with Image.open(png) as image:
+        assert round(image.info["dpi"][0]) == figure_parts.DRAFT_DPI != figure_parts.DPI
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.png"]
 
 
 def test_save_into_a_missing_folder_is_a_one_line_error(tmp_path):

@@ -36,7 +36,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out", default="results", metavar="DIR", help="output folder (default: results/)"
     )
     parser.add_argument(
-        "--quick", action="store_true", help="a reduced set with small videos (for tests)"
+        "--quick",
+        action="store_true",
+        help="a reduced set with small videos and draft figures (100 dpi PNG, no SVG; for tests)",
     )
     parser.add_argument("--no-video", action="store_true", help="skip the path videos")
     parser.set_defaults(handler=run)

@@ -49,6 +49,9 @@ __all__ = [
 DPI = 300
 """Dots per inch of the saved PNG (print resolution)."""
 
+DRAFT_DPI = 100
+"""Dots per inch of a draft PNG (``paper --quick``: a screen's resolution, no SVG)."""
+
 TEXT_POINTS = 9
 """The smallest text of any figure (pt): tick labels, legends, captions, notes."""
 
@@ -120,18 +123,25 @@ def caption(figure: Figure, text: str) -> Figure:
     return figure
 
 
-def save(figure: Figure, path: str | Path) -> Path:
+def save(figure: Figure, path: str | Path, *, draft: bool = False) -> Path:
     """Write ``figure`` as a `DPI` PNG to ``path`` and as SVG beside it (same stem), each via a
     temporary file (no half-written file).
+
+    ``draft``: a `DRAFT_DPI` PNG alone (a quick run's check; an SVG an earlier run left beside
+    it is removed, so that no file disagrees with the PNG). At print size a figure costs 2-4 s
+    of drawing (PNG and SVG), a draft a fifth of that.
 
     Raises:
       ValueError: the folder does not exist or is not writable.
     """
     path = Path(path)
-    for suffix, options in ((".png", {"dpi": DPI}), (".svg", {})):
+    kinds = ((".png", {"dpi": DRAFT_DPI}),) if draft else ((".png", {"dpi": DPI}), (".svg", {}))
+    for suffix, options in kinds:
         buffer = io.BytesIO()
         figure.savefig(buffer, format=suffix[1:], **options)
         atomic_write(path.with_suffix(suffix), buffer.getvalue())
+    if draft:
+        path.with_suffix(".svg").unlink(missing_ok=True)
     return path
 
 

@@ -47,7 +47,8 @@ def run_paper(
 
     Args:
       out: the output folder (created if missing).
-      quick: a reduced set (three figures of cases, both paths, small videos) for tests.
+      quick: a reduced set (fewer figures of cases, both paths, small videos, draft figures:
+        100 dpi PNGs without SVG) for tests.
       videos: render the path videos.
       log: where progress lines go (default: print to stdout).
 
@@ -101,7 +102,7 @@ def _write_paper(
             (job.path.name, done, total)
             for job, (done, total) in zip(workers.jobs, workers.progress(), strict=True)
         ]
-        figures, cases = _case_figures(folder, vehicle, plan, say, progress)
+        figures, cases = _case_figures(folder, vehicle, plan, say, progress, draft=quick)
         paths: list[PathResult] = []
         runs = path_runs or (path_run(*pair) for pair in names)  # without videos: run them now
         for name, number, program, result, seconds in runs:
@@ -111,6 +112,7 @@ def _write_paper(
             plots.save(
                 plots.path_figure(program, result.trajectory, caption=caption, error=result.error),
                 folder / png,
+                draft=quick,
             )
             figures.append((png, caption, beside_the_paper(png, path_shown(result))))
             progress.figures_done += 1
@@ -137,7 +139,7 @@ def _write_paper(
     return report
 
 
-def _case_figures(folder: Path, vehicle, plan, say, progress: PaperProgress):
+def _case_figures(folder: Path, vehicle, plan, say, progress: PaperProgress, *, draft: bool):
     """Figs 2-12 (the constant-speed cases) and Fig. 14 (their measured types): the figures'
     (file, caption, beside the paper) and every case run, in order."""
     geometry = vehicle.geometry
@@ -161,7 +163,7 @@ def _case_figures(folder: Path, vehicle, plan, say, progress: PaperProgress):
         caption = experiment.caption.format_map(caption_facts(results, geometry, durations))
         figure = _draw(experiment.kind, [r.run for r in results], caption)
         name = f"{experiment.name}.png"
-        plots.save(figure, folder / name)
+        plots.save(figure, folder / name, draft=draft)
         figures.append((name, caption, beside_the_paper(name, cases_shown(results))))
         progress.figures_done += 1
         stopped = sum(1 for r in results if r.run.error)
@@ -176,7 +178,7 @@ def _case_figures(folder: Path, vehicle, plan, say, progress: PaperProgress):
     slid = [(r.run.v_left, r.run.v_right) for r in cases if r.measured_type and r.slides]
     caption = type_map_caption(measured, plots.map_limit(measured), slid)
     figure = plots.motion_type_map(measured, slid=slid, caption=caption)
-    plots.save(figure, folder / "fig14_motion_types.png")
+    plots.save(figure, folder / "fig14_motion_types.png", draft=draft)
     missed = [(vl, vr) for vl, vr, got in measured if got and got != int(classify(vl, vr))]
     shown = f"{len(measured) - len(missed)} of {len(measured)} simulated cases showed their " + (
         "planned type."

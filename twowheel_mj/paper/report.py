@@ -340,7 +340,12 @@ def report_text(vehicle, cases, paths, figures, *, quick: bool, elapsed: float) 
         "",
         "Each x-y panel: the physics as a thin line over the closed form as a light band, and "
         "beside it the distance of P and the wheels from the closed form at the same instant "
-        "(mm). Each figure is also written as SVG beside its PNG.",
+        "(mm). "
+        + (
+            "These are drafts (`--quick`: 100 dpi PNGs, no SVG)."
+            if quick
+            else "Each figure is also written as SVG beside its PNG."
+        ),
         "",
     ]
     for name, caption, _ in figures:
