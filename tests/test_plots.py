@@ -79,9 +79,10 @@ def check_png(path, min_size=(400, 300)):
 
 
 def settled(figure, path):
-    """Save as PNG (which settles autoscaling, aspect and layout), then check every axes' lines:
-    finite and inside the view."""
-    check_png(plots.save(figure, path))
+    """Save as a draft PNG (which settles autoscaling, aspect and layout as a print save does:
+    both draw the same figure, in inches), then check every axes' lines: finite and inside the
+    view. The print save (300 dpi and SVG) is checked once, in the print-ready test."""
+    check_png(plots.save(figure, path, draft=True))
     assert sum(check_lines_finite_and_in_view(ax) for ax in figure.axes) > 0
     return figure
 
