@@ -160,3 +160,36 @@ def test_a_signal_swallowed_by_a_ctypes_call_still_exits_with_its_code(
     assert cli.main([]) == status
     err = capsys.readouterr().err
     assert err == line + "\n"
+
+
+@pytest.mark.parametrize(
+    ("signum", "status", "line"),
+    [(15, 143, "twowheel-mj: terminated"), (2, 130, "twowheel-mj: interrupted")],
+)
+def test_a_signal_swallowed_by_a_pybind11_call_still_exits_with_its_code(
+    monkeypatch, capsys, signum, status, line
+):
+    # SIGINT during a sweep's model compile (MjsGeom.friction's setter converting its list)
+    # came out as pybind11's "TypeError: incompatible function arguments": a traceback and
+    # exit 1 in a full-suite run. Here the handler raises the signal at itself and turns the
+    # exception the signal's handler raised into a TypeError, as pybind11 does. Planted:
+    # without the record of signals seen (`signals_seen`) the TypeError propagates.
+    import argparse
+    import os
+
+    from twowheel_mj import cli
+
+    def handler(args):
+        try:
+            os.kill(os.getpid(), signum)
+            for _ in range(10**6):  # the handler runs between bytecodes, within this loop
+                pass
+        except KeyboardInterrupt:
+            raise TypeError("(): incompatible function arguments") from None
+        raise AssertionError("the signal was not delivered")
+
+    parser = argparse.ArgumentParser()
+    parser.set_defaults(command="classify", handler=handler)
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    assert cli.main([]) == status
+    assert capsys.readouterr().err == line + "\n"

@@ -148,8 +148,13 @@ def _swallowed_signal(error: BaseException) -> str | None:
     """'terminated' or 'interrupted' when ``error`` is a signal's exception that a C call turned
     into its own, else None. A signal whose handler raises while ctypes converts an argument
     (the EGL renderer's ``eglMakeCurrent``) comes out as ``ctypes.ArgumentError("argument 2:
-    Terminated: ")``, with no context to follow."""
+    Terminated: ")``, with no context to follow; while pybind11 converts one (MuJoCo's model
+    editor, compiling a sweep's vehicle), as ``TypeError: incompatible function arguments``.
+    Any error after a signal was raised in this call (`signals_seen`) is that signal's."""
     import ctypes
+    import signal
+
+    from twowheel_mj.utils.outputs import signals_seen
 
     if isinstance(error, ctypes.ArgumentError):
         text = str(error)
@@ -157,6 +162,9 @@ def _swallowed_signal(error: BaseException) -> str | None:
             return "terminated"
         if "KeyboardInterrupt" in text:
             return "interrupted"
+    seen = signals_seen()
+    if seen:
+        return "terminated" if signal.SIGTERM in seen else "interrupted"
     return None
 
 

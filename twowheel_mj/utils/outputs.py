@@ -405,9 +405,26 @@ def atomic_write(path: str | os.PathLike[str], payload: bytes) -> None:
         stream.write(payload)
 
 
+_SIGNALS_SEEN: list[int] = []
+"""The signals `sigterm_raises`'s block has turned into exceptions so far (SIGINT, SIGTERM)."""
+
+
+def signals_seen() -> tuple[int, ...]:
+    """The signals raised as exceptions inside the latest `sigterm_raises` block, in order.
+
+    A C extension that calls back into Python may swallow the exception a signal's handler
+    raised and raise its own: pybind11 reports a `KeyboardInterrupt` raised while it converts
+    an argument as ``TypeError: incompatible function arguments``, ctypes as its
+    ``ArgumentError``. The command line reads this record to exit with the signal's status
+    all the same."""
+    return tuple(_SIGNALS_SEEN)
+
+
 @contextlib.contextmanager
 def sigterm_raises() -> Iterator[None]:
-    """While the block runs, SIGTERM raises `Terminated` in the main thread (then restored).
+    """While the block runs, SIGTERM raises `Terminated` in the main thread (then restored), and
+    each signal raised as an exception (SIGTERM, and SIGINT under Python's own handler) is
+    recorded for `signals_seen`.
 
     Python's default for SIGTERM is to die at once, skipping every ``finally``: temporaries and
     half-made folders would stay. A second SIGTERM during the clean-up is ignored. Outside the
@@ -416,15 +433,27 @@ def sigterm_raises() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    _SIGNALS_SEEN.clear()
     raised = []
 
     def terminate(signum: int, frame: object) -> None:
         if not raised:
             raised.append(signum)
+            _SIGNALS_SEEN.append(signum)
             raise Terminated
 
+    def interrupt(signum: int, frame: object) -> None:
+        _SIGNALS_SEEN.append(signum)
+        raise KeyboardInterrupt
+
     previous = signal.signal(signal.SIGTERM, terminate)
+    # Ctrl-C as Python's own handler raises it, recorded; a handler the caller set is kept.
+    previous_int = signal.getsignal(signal.SIGINT)
+    if previous_int is signal.default_int_handler:
+        signal.signal(signal.SIGINT, interrupt)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+        if previous_int is signal.default_int_handler:
+            signal.signal(signal.SIGINT, previous_int)
