@@ -124,6 +124,7 @@ class SlideFriction:
         for k, (joint, body) in enumerate(zip(joints, self.bodies, strict=True)):
             mujoco.mju_rotVecQuat(axes[k], model.jnt_axis[joint], model.body_quat[body])
         self.axis = axes
+        self._offsets, self._axes = self.offset.tolist(), axes.tolist()  # `_contact_slip_one`
         self.floor_z = float(model.geom_pos[index.floor_geom][2])
         self.motors = np.array([index.left_motor, index.right_motor])
         self.kv = np.array([m.actuator_gainprm[self.motors, 0] for m in self.models])  # (nsim, 2)
@@ -173,6 +174,8 @@ class SlideFriction:
         Returns:
           (slip_x, slip_y, height): each shape (nsim, 2), world frame (m/s, m/s, m).
         """
+        if len(qpos) == 1:  # a single run's sliding steps: twice a step, in plain floats
+            return self._contact_slip_one(qpos[0], qvel[0])
         q = qpos[:, self.root_qpos + 3 : self.root_qpos + 7]
         w, x, y, z = (q[:, i : i + 1] for i in range(4))
         rot = (  # rows of the chassis rotation matrix, each (nsim, 1)
@@ -199,6 +202,40 @@ class SlideFriction:
         big_x = omega[0] + spin * ax
         big_y = omega[1] + spin * ay
         return vx - height * big_y, vy + height * big_x, height
+
+    def _contact_slip_one(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
+        """`contact_slip` of one simulation (qpos (nq,), qvel (nv,)) in Python floats: the same
+        operations in the same order (no fused multiply-add on either side), so the same numbers
+        bit for bit, at a tenth of the cost of some sixty numpy calls on (1, 1) columns."""
+        r = self.root_qpos
+        w, x, y, z = qpos[r + 3 : r + 7].tolist()
+        rot = (
+            (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+        )
+
+        def world(v0: float, v1: float, v2: float) -> tuple[float, float, float]:
+            return tuple(a * v0 + b * v1 + c * v2 for a, b, c in rot)
+
+        root = self.root_qvel
+        lin_x, lin_y, _, *chassis_rate = qvel[root : root + 6].tolist()
+        om_x, om_y, om_z = world(*chassis_rate)
+        centre_z = float(qpos[r + 2])
+        spins = qvel[self.spin_qvel].tolist()
+        slip_x, slip_y, heights = [], [], []
+        for offset, axis, spin in zip(self._offsets, self._axes, spins, strict=True):
+            ox, oy, oz = world(*offset)
+            ax, ay, _ = world(*axis)
+            height = centre_z + oz - self.floor_z
+            vx = lin_x + om_y * oz - om_z * oy
+            vy = lin_y + om_z * ox - om_x * oz
+            big_x = om_x + spin * ax
+            big_y = om_y + spin * ay
+            slip_x.append(vx - height * big_y)
+            slip_y.append(vy + height * big_x)
+            heights.append(height)
+        return np.array([slip_x]), np.array([slip_y]), np.array([heights])
 
     def update(
         self,
