@@ -64,6 +64,7 @@ sample's own time (``Trajectory.t[-1]``), not at ``duration`` (V dt apart: 16 mm
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -233,13 +234,20 @@ class CommandProfile:
             poses.append(self._advance(poses[-1], i, self.times[i + 1] - self.times[i]))
         return np.stack(poses)
 
+    @functools.cached_property
+    def _directions(self) -> list[tuple]:
+        """`_common_direction` of every interval, once: `pose` asks it for each time it is
+        given (an environment's reference: thousands of times in a few intervals)."""
+        return [_common_direction(self.speeds[i], self.speeds[i + 1])
+                for i in range(len(self.times) - 1)]  # fmt: skip
+
     def _advance(self, pose: np.ndarray, i: int, dt: float) -> np.ndarray:
         """Pose after ``dt`` s into interval ``i`` from ``pose`` at its start."""
         width = self.times[i + 1] - self.times[i]
         if width <= 0.0 or dt <= 0.0:
             return pose
         a, b = self.speeds[i], self.speeds[i + 1]
-        direction, s0, s1 = _common_direction(a, b)
+        direction, s0, s1 = self._directions[i]
         if direction is not None:
             tau = s0 * dt + (s1 - s0) * dt * dt / (2.0 * width)
             if self.bends is not None and np.any(self.bends[i]):
