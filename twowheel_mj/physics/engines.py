@@ -321,6 +321,20 @@ class BatchEngine:
         """Physics steps the batch has run since settling."""
         return self._step
 
+    def servo_rows(self, ctrl: np.ndarray, accel: np.ndarray | None) -> np.ndarray:
+        """The servo commands `set_ctrl` sends for each row of ``ctrl`` (K, nsim, 2) (rad/s) at
+        ``accel`` (K, nsim, 2) (rad/s^2, or None), bit for bit, shape (K, nsim, 2)."""
+        out = np.empty((len(ctrl), self.nsim, 2))
+        for sim, servo in enumerate(self._servos):
+            out[:, sim] = servo.rows(ctrl[:, sim], None if accel is None else accel[:, sim])
+        return out
+
+    def skip(self, nstep: int, samples: int) -> None:
+        """Count ``nstep`` physics steps and ``samples`` samples taken outside `step` and
+        `check` (a rollout of the batch, `twowheel_mj.physics.rolled_batch`)."""
+        self._step += nstep
+        self._samples += samples
+
     def set_ctrl(self, ctrl: np.ndarray, accel: np.ndarray | None = None) -> None:
         """Command wheel speeds ``ctrl`` (nsim, 2) (rad/s), each through its servo model."""
         accels = [None] * self.nsim if accel is None else accel

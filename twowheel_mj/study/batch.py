@@ -25,6 +25,7 @@ from twowheel_mj.physics import loop
 from twowheel_mj.physics.assembly import build_trajectory
 from twowheel_mj.physics.engines import BatchEngine
 from twowheel_mj.physics.params import VehicleParams
+from twowheel_mj.physics.rolled_batch import run_batch_schedule
 from twowheel_mj.physics.sim import RunPlan, plan_run
 from twowheel_mj.physics.sources import Schedule
 from twowheel_mj.physics.trajectory import Trajectory
@@ -172,6 +173,7 @@ def run_cases(
     nthread: int = 0,
     max_batch: int = MAX_BATCH,
     progress: Callable[[int, int], None] | None = None,
+    rolled: bool = True,
 ) -> list[RunResult]:
     """Run every case with ``mujoco.batch.Batch``; one `RunResult` per case, in order.
 
@@ -184,7 +186,10 @@ def run_cases(
       nthread: batch threads (0: all CPUs).
       max_batch: most simulations per batch.
       progress: called as ``progress(done, total)`` in physics steps summed over all cases,
-        after every sample of every batch.
+        after every chunk of every batch (every sample when not ``rolled``).
+      rolled: step the batches in C by ``Batch.rollout`` in chunks (`run_batch_schedule`),
+        else one stepping call per piece and sample (`twowheel_mj.physics.loop.run`); the
+        results are the same bit for bit.
 
     Raises:
       ValueError: bad arguments, or a case's wheel speed beyond its servo range (before any
@@ -238,6 +243,7 @@ def run_cases(
                     nthread=nthread,
                     record_every=record_every,
                     advance=advance,
+                    rolled=rolled,
                 )
                 for i, run in zip(chunk, runs, strict=True):
                     results[i] = run
@@ -254,19 +260,24 @@ def _run_batch(
     nthread: int,
     record_every: int,
     advance: Callable[[int], None],
+    rolled: bool = True,
 ) -> list[RunResult]:
     """Settle, drive and record one group of cases whose plans share one timing."""
     # A batch runs the step schedules of its cases (CASE_PROFILE): no planned accelerations
     # for the servo feedforward, no start at speed; refuse anything else rather than drop it.
     if any(plan.accels is not None or any(plan.initial_speeds) for plan in plans):
         raise ValueError("the batch runner takes step-profile plans from rest only")
-    engine = BatchEngine(vehicles, nthread=nthread, progress=advance)
+    engine = BatchEngine(vehicles, nthread=nthread, progress=None if rolled else advance)
     engine.settle([plan.pose0 for plan in plans])
     first = plans[0]
     commands = np.stack([plan.commands for plan in plans], axis=1)  # (pieces, nsim, 2) rad/s
-    recording = loop.run(
-        engine, Schedule(first.starts, commands, first.segment), record_every=record_every
-    )
+    schedule = Schedule(first.starts, commands, first.segment)
+    if rolled:
+        recording = run_batch_schedule(
+            engine, schedule, record_every=record_every, progress=advance
+        )
+    else:
+        recording = loop.run(engine, schedule, record_every=record_every)
     advance(max(first.total_steps - engine.steps_run, 0) * len(cases))  # runs that all stopped
     runs = []
     for sim, (case, vehicle, plan) in enumerate(zip(cases, vehicles, plans, strict=True)):
