@@ -11,10 +11,13 @@ the vehicle variants.
 Part 2 times the whole 1,000-simulation slip map (10 CoM heights x 10 frictions x 10 speeds,
 10 s each): grid, compile, settle, run, metrics. Targets: batch >= 1.8x serial on this
 2-core machine; the map in <= 60 s.
-Part 4 (``--rollout``) runs the map's cases (or, with ``--quick``, a tenth) through `run_cases` and,
-side by side, their own per-step commands through ``mujoco.rollout`` on every CPU from the same
-settled states (compiling and settling not timed there; no slide model, no recording beyond
-rollout's own, no checks): the runner's cost over MuJoCo's own batched loop. Target <= 1.1x.
+Part 4 (``--rollout``, or ``--parts 4``) runs the whole map (or, with ``--quick``, a tenth) once
+through `run_sweep`'s own chunks (`sweep.run_chunk`: `run_cases` on the rolled path, then each
+run measured) and, chunk by chunk interleaved (which goes first alternates), those chunks' own
+per-step servo commands through a bare ``mujoco.rollout`` on every CPU from the same settled
+states (compiling and settling not timed there; no slide model, no recording beyond rollout's
+own, no checks): the runner's cost over MuJoCo's own batched loop, target <= 1.1x; and the map's
+end-to-end wall time (the chunks' sum: compile, settle, run, metrics), target <= 60 s.
 Part 3 times half the map (500 runs) through `run_sweep` as it runs now, in chunks of
 `MAX_BATCH` cases (checked up front; no output file, so the rows stay in memory) against the same
 cases in one `run_cases` call measured after it (the sweep before chunking), interleaved, best
@@ -124,17 +127,36 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer and shorter runs")
     parser.add_argument("--rollout", action="store_true",
                         help="only part 4: the runner against mujoco.rollout")  # fmt: skip
+    parser.add_argument("--parts", default="1,2,3", help="parts to run, e.g. 1,4 (default 1,2,3)")
     args = parser.parse_args()
-    if args.rollout:
+    parts = {"4"} if args.rollout else set(args.parts.split(","))
+    load = os.getloadavg()
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, {os.cpu_count()} CPUs")
+    if "1" in parts or "2" in parts or "3" in parts:
+        compare_serial(args.quick, parts)
+    if "4" in parts:
         compare_rollout(args.quick)
-        return
-    duration = 3.0 if args.quick else 10.0
+    load = os.getloadavg()
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end")
+
+
+def compare_serial(quick: bool, parts: set[str]) -> None:
+    duration = 3.0 if quick else 10.0
     cpus = os.cpu_count()
     # the slip study's vehicle (docs/slip_study.md), as the map was measured
     cases = sweep.expand_grid(
         MAP_GRID, base=VehicleParams.plain_servo(), duration=duration, ramp=min(4.0, duration / 2)
     )
-    sample = cases[:: 50 if args.quick else 20]  # a slice across h, mu and speed
+    sample = cases[:: 50 if quick else 20]  # a slice across h, mu and speed
+    if "1" in parts:
+        part_1(sample, duration, cpus)
+    if "2" in parts:
+        part_2(cases, duration, quick)
+    if "3" in parts:
+        part_3(cases, quick)
+
+
+def part_1(sample: list[sweep.Case], duration: float, cpus: int) -> None:
     steps = sum(round(c.duration / c.params.timestep) for c in sample)
     print(f"part 1: {len(sample)} runs of {duration:g} s ({steps} steps), {cpus} CPUs")
     # Best of 3, interleaved: the machine may be shared; the fastest run is the least disturbed.
@@ -153,7 +175,9 @@ def main() -> None:
     print(f"  throughput vs serial: {target:.2f}x (target >= 1.8x): "
           f"{'met' if target >= 1.8 else 'MISSED'}")  # fmt: skip
 
-    grid_cases = cases if not args.quick else cases[::10]
+
+def part_2(cases: list[sweep.Case], duration: float, quick: bool) -> None:
+    grid_cases = cases if not quick else cases[::10]
     start = time.perf_counter()
     result = sweep.run_sweep(grid_cases)
     wall = time.perf_counter() - start
@@ -162,7 +186,9 @@ def main() -> None:
           f"({stopped} stopped early by a flip), target <= 60 s: "
           f"{'met' if wall <= 60 else 'MISSED'}")  # fmt: skip
 
-    half = cases[::2] if not args.quick else cases[::20]
+
+def part_3(cases: list[sweep.Case], quick: bool) -> None:
+    half = cases[::2] if not quick else cases[::20]
     pair: dict[str, list[float]] = {"one": [], "chunked": []}
     for _ in range(2):
         pair["one"].append(one_call(half))
@@ -175,20 +201,27 @@ def main() -> None:
 
 
 def compare_rollout(quick: bool) -> None:
+    start = time.perf_counter()
     cases = sweep.expand_grid(MAP_GRID, base=VehicleParams.plain_servo(), duration=10.0, ramp=4.0)
     cases = cases[::10] if quick else cases
-    times: dict[str, list[float]] = {"runner": [], "rollout": []}
-    for _ in range(2):
-        start = time.perf_counter()
-        sweep.run_cases(cases)
-        times["runner"].append(time.perf_counter() - start)
-        times["rollout"].append(rollout_of(cases))
-    runner, bare = min(times["runner"]), min(times["rollout"])
-    load = os.getloadavg()
+    chunks = [[cases[i] for i in chunk] for chunk in sweep.plan_chunks(cases, sweep.MAX_BATCH)]
+    grid = time.perf_counter() - start
+    runner = bare = 0.0
+    for k, chunk in enumerate(chunks):  # interleaved: the machine may be shared
+        for which in ("runner", "bare") if k % 2 == 0 else ("bare", "runner"):
+            if which == "bare":
+                bare += rollout_of(chunk)
+                continue
+            begin = time.perf_counter()
+            sweep.run_chunk(chunk, sweep.DEFAULT_RECORD_EVERY, 0, sweep.MAX_BATCH)
+            runner += time.perf_counter() - begin
+    ratio = runner / bare
     print(
-        f"part 4: {len(cases)} runs of 10 s, {os.cpu_count()} CPUs (load {load[0]:.2f}): "
-        f"run_cases {runner:.1f} s, mujoco.rollout of their commands {bare:.1f} s (its "
-        f"setup not timed): {runner / bare:.2f}x (target <= 1.1x), best of 2 interleaved"
+        f"part 4: {len(cases)} runs of 10 s in {len(chunks)} chunks, {os.cpu_count()} CPUs: "
+        f"run_sweep's chunks (run_cases + metrics) {runner:.1f} s, mujoco.rollout of their "
+        f"commands {bare:.1f} s (its setup not timed): {ratio:.2f}x (target <= 1.1x): "
+        f"{'met' if ratio <= 1.1 else 'MISSED'}; the map end to end {grid + runner:.1f} s "
+        f"(target <= 60 s), chunk by chunk interleaved, one pass each"
     )
 
 

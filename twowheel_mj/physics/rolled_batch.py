@@ -9,21 +9,26 @@ batch keeps each simulation's whole integration state between calls (warm start 
 chunk continues where the last one ended, and the samples are those of the stepped loop bit for
 bit (``tests/test_batch_rolled.py``): the same ``mj_step`` calls on the same inputs.
 
-What a chunk cannot do in C, it does the stepped way, one simulation at a time deciding:
+What a chunk cannot do in C, it does the stepped way, each simulation deciding for itself:
 
-- a simulation in which MuJoCo warned or raised during the chunk, or one whose wheel would have
-  started to slide under the Coulomb model (`twowheel_mj.physics.slide_friction`, judged from the
-  recorded rows at every step where the stepped loop judges it: every sample and piece end), is
-  rewound to the chunk's first step (its state row set back) and stepped through the chunk by
-  the engine's own `BatchEngine.step` and `BatchEngine.check`, which find the fault at the same
-  sample with the same status and message as the stepped loop;
-- a simulation with a wheel sliding when the chunk starts is stepped through it the same way
+- a simulation in which MuJoCo warned or raised during the chunk is rewound to the chunk's first
+  step (its state row set back) and stepped through the chunk by the engine's own
+  `BatchEngine.step` and `BatchEngine.check`, which find the fault at the same sample with the
+  same status and message as the stepped loop;
+- one whose wheel would have started to slide under the Coulomb model
+  (`twowheel_mj.physics.slide_friction`, judged from the recorded rows at every step where the
+  stepped loop judges it: every sample and every piece end) keeps its rolled samples up to the
+  last sample step before the slide and goes on the stepped way from its recorded state there
   (one physics step at a time while it slides, as always);
+- one with a wheel sliding when the chunk starts is stepped through it the same way;
 - a flip (chassis past 45 deg) is found in a rolled chunk's samples: the run stops at the first
   flipped sample, its time and the samples up to it those of the stepped loop.
 
-Every other simulation keeps its rolled chunk. A chunk costs a rolled-out simulation its steps
-in C plus about a millisecond of Python for the whole batch.
+Every other simulation keeps its rolled chunk. Where the time goes, profiled on 100 slip-map
+runs of 10 s in one batch (load 4-5, 18.2 s in all under the profiler): the rollout 7.5 s, the
+chunks' own Python (controls, records, slide probe) 0.3 s, the stepped way 6.7 s (45 of the runs
+slide, again and again: one ``Batch.step`` call and a slide update per physics step while any of
+them slides, 3,400 calls), compiling and copying the models 1.3 s, the metrics 1.3 s.
 """
 
 from __future__ import annotations
@@ -48,11 +53,13 @@ __all__ = [
     "run_batch_schedule",
 ]
 
-BATCH_CHUNK_STEPS = 100
-"""Most physics steps per ``Batch.rollout`` call (1 s at the 2 ms step; rounded down to a sample
-boundary). The records of a chunk take nsim x steps x (nsensordata + nq + nv) x 8 bytes, 28 MB
-for 128 simulations of the paper car; a simulation whose wheel starts to slide in a chunk rolls
-half a chunk out in vain on average (2.5% of a 10 s run)."""
+BATCH_CHUNK_STEPS = 250
+"""Most physics steps per ``Batch.rollout`` call (0.5 s at the 2 ms step; rounded down to a
+sample boundary). A run whose wheel starts to slide in a chunk rolls the rest of that chunk out
+in vain and steps it; the slip map's runs slide again and again, so short chunks pay: on 100 of
+its runs (10 s, one batch, load 4-5) 100, 250, 500 and 1000 steps took 9.5, 8.9, 10.0 and
+15.6 s. The records of a chunk take nsim x steps x (nsensordata + integration state) x 8 bytes,
+25 MB for 128 simulations of the paper car."""
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 _RECORD = ("sensordata", _STATE)

@@ -3,9 +3,11 @@
 `run_cases` steps cases with MuJoCo's own thread pool: every distinct `VehicleParams` is compiled
 once by `Vehicle.build` (exactly as the serial runner does) and handed to the batch through
 ``Batch.set_models``, so structural variants (cone, wheel shape, masses, CoM) and numeric ones
-share one batch. Settling, commanding, recording and fault checks are the serial runner's
-(`twowheel_mj.physics.loop`), so each recorded trajectory is bit-for-bit the one
-`twowheel_mj.physics.sim.simulate` gives (``tests/test_sweep.py``).
+share one batch. The steps are rolled out in C (``Batch.rollout``, a chunk of every simulation's
+per-step servo commands at a time, `twowheel_mj.physics.rolled_batch`), with the stepping core's
+settling, commanding, recording and fault checks (`twowheel_mj.physics.loop`) where a run warns,
+slides or faults, so each recorded trajectory is bit-for-bit the one
+`twowheel_mj.physics.sim.simulate` gives (``tests/test_sweep.py``, ``tests/test_batch_rolled.py``).
 
 A run the serial runner would stop (a MuJoCo warning, the chassis tilting past 45 deg, an error
 raised inside MuJoCo) is stopped alone and recorded with its status and time; the wheel-lift stop
