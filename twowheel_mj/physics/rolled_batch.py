@@ -50,6 +50,7 @@ from twowheel_mj.physics.vehicle import upright_of
 
 __all__ = [
     "BATCH_CHUNK_STEPS",
+    "FIRST_CHUNK_STEPS",
     "run_batch_schedule",
 ]
 
@@ -60,6 +61,10 @@ in vain and steps it; the slip map's runs slide again and again, so short chunks
 its runs (10 s, one batch, load 4-5) 100, 250, 500 and 1000 steps took 9.5, 8.9, 10.0 and
 15.6 s. The records of a chunk take nsim x steps x (nsensordata + integration state) x 8 bytes,
 25 MB for 128 simulations of the paper car."""
+
+FIRST_CHUNK_STEPS = 50
+"""Physics steps of a run's first chunk (0.1 s); each after it is twice the last, up to
+`BATCH_CHUNK_STEPS`."""
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 _RECORD = ("sensordata", _STATE)
@@ -94,6 +99,10 @@ class _BatchRunner:
         if schedule.accels is not None:
             self.accels = np.asarray(schedule.accels, dtype=float)[plan.piece]
         self.chunk = max(every, chunk_steps - chunk_steps % every)
+        # The first chunk is short and each after it twice the last, up to ``chunk``: a run's
+        # progress (and a Ctrl-C in its callback) shows within its first half second.
+        self.size = max(every, min(FIRST_CHUNK_STEPS, self.chunk))
+        self.size -= self.size % every
         model = engine.model
         self.nq, self.nv, self.ns = model.nq, model.nv, model.nsensordata
         index = engine.vehicle.index
@@ -119,9 +128,10 @@ class _BatchRunner:
     def run(self) -> Recording:
         plan, engine = self.plan, self.engine
         while self.step < plan.total and engine.active:
-            end = min(self.step + self.chunk, plan.total)
+            end = min(self.step + self.size, plan.total)
             end -= end % self.every if end < plan.total else 0
             self._chunk(end)
+            self.size = min(2 * self.size, self.chunk)
             if self.progress is not None:
                 self.progress((end - self.step) * engine.nsim)
             self.step = end
