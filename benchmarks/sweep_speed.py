@@ -11,13 +11,14 @@ the vehicle variants.
 Part 2 times the whole 1,000-simulation slip map (10 CoM heights x 10 frictions x 10 speeds,
 10 s each): grid, compile, settle, run, metrics. Targets: batch >= 1.8x serial on this
 2-core machine; the map in <= 60 s.
-Part 4 (``--rollout``, or ``--parts 4``) runs the whole map (or, with ``--quick``, a tenth) once
-through `run_sweep`'s own chunks (`sweep.run_chunk`: `run_cases` on the rolled path, then each
-run measured) and, chunk by chunk interleaved (which goes first alternates), those chunks' own
+Part 4 (``--rollout``, or ``--parts 4``) runs the whole map (or, with ``--quick``, a tenth: its
+slowest speed only, which hardly slides) once, in `run_sweep`'s chunks, each chunk three ways in
+turn (which goes first rotates): `run_cases` on the rolled path and then each run measured (as
+`sweep.run_chunk`), the same on the stepped path (``rolled=False``), and the chunk's own
 per-step servo commands through a bare ``mujoco.rollout`` on every CPU from the same settled
 states (compiling and settling not timed there; no slide model, no recording beyond rollout's
 own, no checks): the runner's cost over MuJoCo's own batched loop, target <= 1.1x; and the map's
-end-to-end wall time (the chunks' sum: compile, settle, run, metrics), target <= 60 s.
+end-to-end wall time on the rolled path (grid, compile, settle, run, metrics), target <= 60 s.
 Part 3 times half the map (500 runs) through `run_sweep` as it runs now, in chunks of
 `MAX_BATCH` cases (checked up front; no output file, so the rows stay in memory) against the same
 cases in one `run_cases` call measured after it (the sweep before chunking), interleaved, best
@@ -36,7 +37,7 @@ import numpy as np
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
 from twowheel_mj.physics.vehicle import Vehicle
-from twowheel_mj.study import sweep
+from twowheel_mj.study import batch, sweep
 
 MAP_GRID = {
     "com_height": list(np.linspace(0.4, 3.1, 10)),
@@ -88,7 +89,6 @@ def rollout_of(cases: list[sweep.Case], *, chunk: int = 1000) -> float:
 
     from twowheel_mj.physics.engines import SingleEngine
     from twowheel_mj.physics.sim import plan_run
-    from twowheel_mj.study import batch
 
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     built: dict = {}
@@ -206,22 +206,26 @@ def compare_rollout(quick: bool) -> None:
     cases = cases[::10] if quick else cases
     chunks = [[cases[i] for i in chunk] for chunk in sweep.plan_chunks(cases, sweep.MAX_BATCH)]
     grid = time.perf_counter() - start
-    runner = bare = 0.0
+    times = {"rolled": 0.0, "stepped": 0.0, "bare": 0.0}
+    ways = list(times)
     for k, chunk in enumerate(chunks):  # interleaved: the machine may be shared
-        for which in ("runner", "bare") if k % 2 == 0 else ("bare", "runner"):
-            if which == "bare":
-                bare += rollout_of(chunk)
+        for way in ways[k % 3 :] + ways[: k % 3]:  # which goes first rotates
+            if way == "bare":
+                times[way] += rollout_of(chunk)
                 continue
             begin = time.perf_counter()
-            sweep.run_chunk(chunk, sweep.DEFAULT_RECORD_EVERY, 0, sweep.MAX_BATCH)
-            runner += time.perf_counter() - begin
-    ratio = runner / bare
+            runs = batch.run_cases(chunk, rolled=way == "rolled")
+            [sweep._row(run) for run in runs]  # the metrics, as run_sweep's chunks take them
+            times[way] += time.perf_counter() - begin
+    rolled, stepped, bare = times["rolled"], times["stepped"], times["bare"]
+    ratio = rolled / bare
     print(
-        f"part 4: {len(cases)} runs of 10 s in {len(chunks)} chunks, {os.cpu_count()} CPUs: "
-        f"run_sweep's chunks (run_cases + metrics) {runner:.1f} s, mujoco.rollout of their "
-        f"commands {bare:.1f} s (its setup not timed): {ratio:.2f}x (target <= 1.1x): "
-        f"{'met' if ratio <= 1.1 else 'MISSED'}; the map end to end {grid + runner:.1f} s "
-        f"(target <= 60 s), chunk by chunk interleaved, one pass each"
+        f"part 4: {len(cases)} runs of 10 s in {len(chunks)} chunks of <= {sweep.MAX_BATCH}, "
+        f"{os.cpu_count()} CPUs, each chunk three ways in turn: run_cases + metrics rolled "
+        f"{rolled:.1f} s, stepped (rolled=False) {stepped:.1f} s ({stepped / rolled:.2f}x the "
+        f"rolled), mujoco.rollout of their commands {bare:.1f} s (its setup not timed): rolled "
+        f"/ rollout {ratio:.2f}x (target <= 1.1x): {'met' if ratio <= 1.1 else 'MISSED'}; the "
+        f"map end to end {grid + rolled:.1f} s (target <= 60 s), one pass each"
     )
 
 

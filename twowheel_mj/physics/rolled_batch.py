@@ -202,12 +202,11 @@ class _BatchRunner:
                 piece_ends = plan.end[pieces]
                 judged = np.union1d(np.arange(first - first % every + every, end + 1, every),
                                     piece_ends[piece_ends <= end])  # fmt: skip
-                at = judged - first - 1
-                state = out[_STATE][judge][:, at]
+                rows = np.ix_(np.flatnonzero(judge), judged - first - 1)
+                state = out[_STATE][rows]  # (judged simulations, judged steps, nstate)
                 start = _first_slide(
                     slide, ids[judge], judged, state[..., 1 : 1 + self.nq],
-                    state[..., 1 + self.nq : 1 + self.nq + self.nv],
-                    out["sensordata"][judge][:, at],
+                    state[..., 1 + self.nq : 1 + self.nq + self.nv], out["sensordata"][rows],
                 )  # fmt: skip
                 slid = start >= 0
                 clean = first + (start[slid] - 1 - first) // every * every
