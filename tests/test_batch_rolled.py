@@ -49,7 +49,7 @@ def assert_same_runs(stepped, rolled_out) -> None:
 @pytest.fixture(scope="module")
 def cases() -> list[sweep.Case]:
     slippery = dataclasses.replace(VehicleParams.paper(), friction=0.3)
-    tall = VehicleParams(com_height=3.0, friction=2.0)  # tips long before it slides: 1.90 s
+    tall = VehicleParams(com_height=3.0, friction=2.0)  # flips: at 2.958 s, 2.848 s if soft
     return [
         sweep.Case(2.0, 5.0, 3.0, VehicleParams()),
         sweep.Case(1.0, 5.0, 3.0, slippery),  # slides at its start, grips, slides again
