@@ -1,8 +1,9 @@
 """Throughput of the batched sweep engine against the serial runner, and a 1,000-run slip map.
 
     . .venv/bin/activate
-    python benchmarks/sweep_speed.py            # about 1 min on 2 cores
-    python benchmarks/sweep_speed.py --quick    # smaller, for a smoke test
+    python benchmarks/sweep_speed.py               # parts 1-3, a few minutes on 2 cores
+    python benchmarks/sweep_speed.py --parts 1,4   # the README's sweep rows: 11 min at load 5
+    python benchmarks/sweep_speed.py --quick       # smaller, for a smoke test
 
 Part 1 runs the same cases (10 s each, 100 Hz samples, a slice of the slip map) three ways in
 one process, side by side, best of 3 interleaved: the serial runner (`simulate`, one MjData, a
