@@ -13,13 +13,14 @@ Part 2 times the whole 1,000-simulation slip map (10 CoM heights x 10 frictions 
 10 s each): grid, compile, settle, run, metrics. Targets: batch >= 1.8x serial on this
 2-core machine; the map in <= 60 s.
 Part 4 (``--rollout``, or ``--parts 4``) runs the whole map (or, with ``--quick``, a tenth: its
-slowest speed only, which hardly slides) once, in `run_sweep`'s chunks, each chunk three ways in
-turn (which goes first rotates): `run_cases` on the rolled path and then each run measured (as
-`sweep.run_chunk`), the same on the stepped path (``rolled=False``), and the chunk's own
-per-step servo commands through a bare ``mujoco.rollout`` on every CPU from the same settled
-states (compiling and settling not timed there; no slide model, no recording beyond rollout's
-own, no checks): the runner's cost over MuJoCo's own batched loop, target <= 1.1x; and the map's
-end-to-end wall time on the rolled path (grid, compile, settle, run, metrics), target <= 60 s.
+slowest speed only, 1 m/s, whose runs slide only in short bursts) once, in `run_sweep`'s chunks,
+each chunk three ways in turn (which goes first rotates): `run_cases` on the rolled path and then
+each run measured (as `sweep.run_chunk`), the same on the stepped path (``rolled=False``), and
+the chunk's own per-step servo commands through a bare ``mujoco.rollout`` on every CPU from the
+same settled states (compiling and settling not timed there; no slide model, no recording beyond
+rollout's own, no checks): the runner's cost over MuJoCo's own batched loop, target <= 1.1x; and
+the map's end-to-end wall time on the rolled path (grid, compile, settle, run, metrics), target
+<= 60 s. ``--no-baselines`` times the rolled path alone; ``--chunk-steps`` sets its chunk.
 Part 3 times half the map (500 runs) through `run_sweep` as it runs now, in chunks of
 `MAX_BATCH` cases (checked up front; no output file, so the rows stay in memory) against the same
 cases in one `run_cases` call measured after it (the sweep before chunking), interleaved, best
@@ -35,6 +36,7 @@ import time
 import mujoco
 import numpy as np
 
+from twowheel_mj.physics import rolled_batch
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
 from twowheel_mj.physics.vehicle import Vehicle
@@ -129,14 +131,22 @@ def main() -> None:
     parser.add_argument("--rollout", action="store_true",
                         help="only part 4: the runner against mujoco.rollout")  # fmt: skip
     parser.add_argument("--parts", default="1,2,3", help="parts to run, e.g. 1,4 (default 1,2,3)")
+    parser.add_argument("--chunk-steps", type=int, default=None,
+                        help="the rolled batch's chunk (physics steps; default "
+                             f"{rolled_batch.BATCH_CHUNK_STEPS})")  # fmt: skip
+    parser.add_argument("--no-baselines", action="store_true",
+                        help="part 4 times the rolled runner only")  # fmt: skip
     args = parser.parse_args()
+    if args.chunk_steps is not None:
+        rolled_batch.BATCH_CHUNK_STEPS = args.chunk_steps
+    print(f"rolled batch chunks of up to {rolled_batch.BATCH_CHUNK_STEPS} steps")
     parts = {"4"} if args.rollout else set(args.parts.split(","))
     load = os.getloadavg()
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, {os.cpu_count()} CPUs")
     if "1" in parts or "2" in parts or "3" in parts:
         compare_serial(args.quick, parts)
     if "4" in parts:
-        compare_rollout(args.quick)
+        compare_rollout(args.quick, baselines=not args.no_baselines)
     load = os.getloadavg()
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end")
 
@@ -201,16 +211,17 @@ def part_3(cases: list[sweep.Case], quick: bool) -> None:
           f"(target >= 0.97): {'met' if ratio >= 0.97 else 'MISSED'}")  # fmt: skip
 
 
-def compare_rollout(quick: bool) -> None:
+def compare_rollout(quick: bool, *, baselines: bool = True) -> None:
     start = time.perf_counter()
     cases = sweep.expand_grid(MAP_GRID, base=VehicleParams.plain_servo(), duration=10.0, ramp=4.0)
     cases = cases[::10] if quick else cases
     chunks = [[cases[i] for i in chunk] for chunk in sweep.plan_chunks(cases, sweep.MAX_BATCH)]
     grid = time.perf_counter() - start
     times = {"rolled": 0.0, "stepped": 0.0, "bare": 0.0}
-    ways = list(times)
+    ways = list(times) if baselines else ["rolled"]
     for k, chunk in enumerate(chunks):  # interleaved: the machine may be shared
-        for way in ways[k % 3 :] + ways[: k % 3]:  # which goes first rotates
+        turn = k % len(ways)
+        for way in ways[turn:] + ways[:turn]:  # which goes first rotates
             if way == "bare":
                 times[way] += rollout_of(chunk)
                 continue
@@ -219,6 +230,10 @@ def compare_rollout(quick: bool) -> None:
             [sweep._row(run) for run in runs]  # the metrics, as run_sweep's chunks take them
             times[way] += time.perf_counter() - begin
     rolled, stepped, bare = times["rolled"], times["stepped"], times["bare"]
+    if not baselines:
+        print(f"part 4: {len(cases)} runs of 10 s: run_cases + metrics rolled {rolled:.1f} s; "
+              f"the map end to end {grid + rolled:.1f} s")  # fmt: skip
+        return
     ratio = rolled / bare
     print(
         f"part 4: {len(cases)} runs of 10 s in {len(chunks)} chunks of <= {sweep.MAX_BATCH}, "

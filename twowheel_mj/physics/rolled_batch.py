@@ -24,11 +24,13 @@ What a chunk cannot do in C, it does the stepped way, each simulation deciding f
 - a flip (chassis past 45 deg) is found in a rolled chunk's samples: the run stops at the first
   flipped sample, its time and the samples up to it those of the stepped loop.
 
-Every other simulation keeps its rolled chunk. Where the time goes, profiled on 100 slip-map
-runs of 10 s in one batch (load 4-5, 18.2 s in all under the profiler): the rollout 7.5 s, the
-chunks' own Python (controls, records, slide probe) 0.3 s, the stepped way 6.7 s (45 of the runs
-slide, again and again: one ``Batch.step`` call and a slide update per physics step while any of
-them slides, 3,400 calls), compiling and copying the models 1.3 s, the metrics 1.3 s.
+Every other simulation keeps its rolled chunk. Where the time goes, on a tenth of the slip map
+(100 runs of 10 s in one batch, 45 of which slide) under
+``python -m cProfile -s tottime benchmarks/sweep_speed.py --parts 4 --quick --no-baselines``
+(19.2 s in all, load 5.5-5.7): the rollout 8.1 s; the chunks' own Python (controls, records,
+slide probe) 0.2 s; the stepped way 6.0 s (one ``Batch.step`` call and a slide update per
+physics step while any run of the batch slides: 3,369 calls, 3.2 s of them in C); compiling and
+copying the models 0.9 s; the rest mostly the metrics.
 """
 
 from __future__ import annotations
@@ -57,10 +59,11 @@ __all__ = [
 BATCH_CHUNK_STEPS = 250
 """Most physics steps per ``Batch.rollout`` call (0.5 s at the 2 ms step; rounded down to a
 sample boundary). A run whose wheel starts to slide in a chunk rolls the rest of that chunk out
-in vain and steps it; the slip map's runs slide again and again, so short chunks pay: on 100 of
-its runs (10 s, one batch, load 4-5) 100, 250, 500 and 1000 steps took 9.5, 8.9, 10.0 and
-15.6 s. The records of a chunk take nsim x steps x (nsensordata + integration state) x 8 bytes,
-25 MB for 128 simulations of the paper car."""
+in vain and steps it, and the slip map's runs slide again and again; shorter chunks cost more
+calls. ``python benchmarks/sweep_speed.py --parts 4 --quick --no-baselines --chunk-steps N``,
+N = 100, 250, 1000 twice in turn (load 5.8-7.3): 16.3 / 14.6, 14.6 / 14.6, 16.9 / 15.1 s. The
+records of a chunk take nsim x steps x (nsensordata + integration state) x 8 bytes, 25 MB for
+128 simulations of the paper car."""
 
 FIRST_CHUNK_STEPS = 50
 """Physics steps of a run's first chunk (0.1 s); each after it is twice the last, up to
@@ -75,7 +78,7 @@ def run_batch_schedule(
     schedule: Schedule,
     *,
     record_every: int,
-    chunk_steps: int = BATCH_CHUNK_STEPS,
+    chunk_steps: int | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> Recording:
     """`twowheel_mj.physics.loop.run` of an open-loop ``schedule`` (commands (K, nsim, 2)) on a
@@ -83,8 +86,11 @@ def run_batch_schedule(
     ``chunk_steps``; the same `Recording`, and the same ``status``, ``fail_time``, ``message``
     and ``n_recorded`` on the engine.
 
-    ``progress`` is called with the physics steps of each chunk summed over the simulations.
+    ``chunk_steps`` defaults to `BATCH_CHUNK_STEPS` (read at the call). ``progress`` is called
+    with the physics steps of each chunk summed over the simulations.
     """
+    if chunk_steps is None:
+        chunk_steps = BATCH_CHUNK_STEPS
     if schedule.done:  # no step to run: the settled state alone, as `run` gives it
         return loop.run(engine, schedule, record_every=record_every)
     runner = _BatchRunner(engine, schedule, record_every, chunk_steps, progress)
