@@ -3,9 +3,11 @@
 `run_cases` steps cases with MuJoCo's own thread pool: every distinct `VehicleParams` is compiled
 once by `Vehicle.build` (exactly as the serial runner does) and handed to the batch through
 ``Batch.set_models``, so structural variants (cone, wheel shape, masses, CoM) and numeric ones
-share one batch. Settling, commanding, recording and fault checks are the serial runner's
-(`twowheel_mj.physics.loop`), so each recorded trajectory is bit-for-bit the one
-`twowheel_mj.physics.sim.simulate` gives (``tests/test_sweep.py``).
+share one batch. The steps are rolled out in C (``Batch.rollout``, a chunk of every simulation's
+per-step servo commands at a time, `twowheel_mj.physics.rolled_batch`), with the stepping core's
+settling, commanding, recording and fault checks (`twowheel_mj.physics.loop`) where a run warns,
+slides or faults, so each recorded trajectory is bit-for-bit the one
+`twowheel_mj.physics.sim.simulate` gives (``tests/test_sweep.py``, ``tests/test_batch_rolled.py``).
 
 A run the serial runner would stop (a MuJoCo warning, the chassis tilting past 45 deg, an error
 raised inside MuJoCo) is stopped alone and recorded with its status and time; the wheel-lift stop
@@ -25,6 +27,7 @@ from twowheel_mj.physics import loop
 from twowheel_mj.physics.assembly import build_trajectory
 from twowheel_mj.physics.engines import BatchEngine
 from twowheel_mj.physics.params import VehicleParams
+from twowheel_mj.physics.rolled_batch import run_batch_schedule
 from twowheel_mj.physics.sim import RunPlan, plan_run
 from twowheel_mj.physics.sources import Schedule
 from twowheel_mj.physics.trajectory import Trajectory
@@ -172,6 +175,7 @@ def run_cases(
     nthread: int = 0,
     max_batch: int = MAX_BATCH,
     progress: Callable[[int, int], None] | None = None,
+    rolled: bool = True,
 ) -> list[RunResult]:
     """Run every case with ``mujoco.batch.Batch``; one `RunResult` per case, in order.
 
@@ -184,7 +188,10 @@ def run_cases(
       nthread: batch threads (0: all CPUs).
       max_batch: most simulations per batch.
       progress: called as ``progress(done, total)`` in physics steps summed over all cases,
-        after every sample of every batch.
+        after every chunk of every batch (every sample when not ``rolled``).
+      rolled: step the batches in C by ``Batch.rollout`` in chunks (`run_batch_schedule`),
+        else one stepping call per piece and sample (`twowheel_mj.physics.loop.run`); the
+        results are the same bit for bit.
 
     Raises:
       ValueError: bad arguments, or a case's wheel speed beyond its servo range (before any
@@ -238,6 +245,7 @@ def run_cases(
                     nthread=nthread,
                     record_every=record_every,
                     advance=advance,
+                    rolled=rolled,
                 )
                 for i, run in zip(chunk, runs, strict=True):
                     results[i] = run
@@ -254,19 +262,24 @@ def _run_batch(
     nthread: int,
     record_every: int,
     advance: Callable[[int], None],
+    rolled: bool = True,
 ) -> list[RunResult]:
     """Settle, drive and record one group of cases whose plans share one timing."""
     # A batch runs the step schedules of its cases (CASE_PROFILE): no planned accelerations
     # for the servo feedforward, no start at speed; refuse anything else rather than drop it.
     if any(plan.accels is not None or any(plan.initial_speeds) for plan in plans):
         raise ValueError("the batch runner takes step-profile plans from rest only")
-    engine = BatchEngine(vehicles, nthread=nthread, progress=advance)
+    engine = BatchEngine(vehicles, nthread=nthread, progress=None if rolled else advance)
     engine.settle([plan.pose0 for plan in plans])
     first = plans[0]
     commands = np.stack([plan.commands for plan in plans], axis=1)  # (pieces, nsim, 2) rad/s
-    recording = loop.run(
-        engine, Schedule(first.starts, commands, first.segment), record_every=record_every
-    )
+    schedule = Schedule(first.starts, commands, first.segment)
+    if rolled:
+        recording = run_batch_schedule(
+            engine, schedule, record_every=record_every, progress=advance
+        )
+    else:
+        recording = loop.run(engine, schedule, record_every=record_every)
     advance(max(first.total_steps - engine.steps_run, 0) * len(cases))  # runs that all stopped
     runs = []
     for sim, (case, vehicle, plan) in enumerate(zip(cases, vehicles, plans, strict=True)):
