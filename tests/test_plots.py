@@ -78,6 +78,16 @@ def check_png(path, min_size=(400, 300)):
         assert image.size[0] >= min_size[0] and image.size[1] >= min_size[1]
 
 
+def small_figure():
+    """A one-line figure for the tests of `plots.save` itself (the motion-type map takes a
+    second to build)."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(4, 3))
+    figure.add_subplot().plot([0, 1], [0, 1])
+    return figure
+
+
 def settled(figure, path):
     """Save as a draft PNG (which settles autoscaling, aspect and layout as a print save does:
     both draw the same figure, in inches), then check every axes' lines: finite and inside the
@@ -256,7 +266,7 @@ def test_path_figure_without_physics_draws_the_plan_and_says_why(bowtie_run, tmp
 def test_a_draft_is_a_screen_png_alone_and_leaves_no_stale_svg(tmp_path):
     # `paper --quick`'s figures: DRAFT_DPI, no SVG; an SVG a full run left beside the PNG goes
     # (else the folder would hold a print SVG that disagrees with its draft PNG).
-    figure = plots.motion_type_map(caption="x")
+    figure = small_figure()
     (tmp_path / "x.svg").write_text("<svg/>")
     png = plots.save(figure, tmp_path / "x.png", draft=True)
     with Image.open(png) as image:
@@ -265,7 +275,7 @@ def test_a_draft_is_a_screen_png_alone_and_leaves_no_stale_svg(tmp_path):
 
 
 def test_save_into_a_missing_folder_is_a_one_line_error(tmp_path):
-    figure = plots.motion_type_map(caption="x")
+    figure = small_figure()
     with pytest.raises(ValueError, match="does not exist"):
         plots.save(figure, tmp_path / "nowhere" / "x.png")
 
