@@ -97,8 +97,9 @@ def test_sweep_rows_measure_the_physics_of_their_own_case():
 
 def test_a_flip_stops_only_that_run_at_the_serial_runners_time():
     # com_height 3 m and mu = 2 (mu h / L = 3.3: it tips long before it slides) flips at
-    # 1.90 s; at mu = 1 (and 1.5) the step start spins the wheels up in the air and they land
-    # sliding, and the sliding wheels no longer hop it over as the former soft contact did.
+    # 2.958 s (measured); at mu = 1 (and 1.5) the step start spins the wheels up in the air and
+    # they land sliding, and the sliding wheels no longer hop it over as the former soft
+    # contact did.
     tall = VehicleParams(com_height=3.0, friction=2.0)
     cases = [sweep.Case(0.0, 9.0, 3.0, tall), sweep.Case(2.0, 5.0, 3.0, VehicleParams())]
     flipped, fine = sweep.run_cases(cases)

@@ -29,7 +29,8 @@ DEFAULT_DURATION = 10.0
 """Seconds each sweep run drives (s): 2 s of start transient, then 8 s of steady window."""
 
 MAX_CASES = 100_000
-"""Most cases one grid may expand to (a 1,000-run map takes ~20 s; 10^5 runs ~30 minutes)."""
+"""Most cases one grid may expand to (a 1,000-run slip map of 10 s runs took 158-193 s on 2
+cores at load 4-7, `benchmarks/sweep_speed.py --parts 4`: 10^5 runs are hours)."""
 
 RAMP_STEPS = 20
 """Steps of a ramp's staircase: each raises the speeds by 5%, a jump the servo follows in a few
