@@ -142,6 +142,7 @@ class SlideFriction:
         self.calm = np.zeros((self.nsim, 2), dtype=np.int64)  # checks in a row below GRIP_SPEED
         self.last_slip = np.zeros((self.nsim, 2, 2))  # each contact's slip at the last check
         self.mu = np.zeros((self.nsim, 1))
+        self._fresh: tuple[np.ndarray, ...] | None = None  # the last `update`'s contact slip
         self.events: list[tuple[int, int, int, bool]] = []
         """Each switch: (physics step after which it happened, simulation, wheel 0 left / 1
         right, True when the wheel started to slide, False when it gripped again)."""
@@ -151,6 +152,7 @@ class SlideFriction:
         self.sliding[:] = False
         self.calm[:] = 0
         self.last_slip[:] = 0.0
+        self._fresh = None
         self.events.clear()
         for model in self.models:
             model.geom_condim[self.geoms] = self.grip_condim
@@ -263,9 +265,11 @@ class SlideFriction:
         on_cone = t1 * t1 + t2 * t2 >= ((1 - ON_CONE) * self.mu * normal) ** 2
         # Off the floor (no contact force) a wheel whose rim outruns the ground lands sliding.
         airborne = normal <= 0.0
+        self._fresh = None
         if not ((on_cone | airborne | self.sliding) & rows).any():
             return np.zeros(0, dtype=np.int64)  # every wheel grips with room: nothing to judge
-        sx, sy, _ = self.contact_slip(qpos, qvel)
+        self._fresh = self.contact_slip(qpos, qvel)
+        sx, sy, _ = self._fresh
         speed = np.sqrt(sx * sx + sy * sy)
         # A wheel on its cone beside one with room left slides only once its slip runs away.
         partner = (on_cone | airborne | self.sliding)[:, ::-1]
@@ -306,11 +310,20 @@ class SlideFriction:
         return bool(a0 * a0 + b0 * b0 >= c0 * c0 or n0 <= 0.0
                     or a1 * a1 + b1 * b1 >= c1 * c1 or n1 <= 0.0)  # fmt: skip
 
-    def forces(self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray) -> np.ndarray:
+    def forces(
+        self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray, *, fresh: bool = False
+    ) -> np.ndarray:
         """``xfrc_applied`` rows of the two wheel bodies: Coulomb friction on each sliding wheel
         at its contact point, zero on a gripping one, shape (nsim, 2, 6) (N, N m; world frame,
-        about the wheel's centre of mass)."""
-        sx, sy, height = self.contact_slip(qpos, qvel)
+        about the wheel's centre of mass).
+
+        ``fresh``: the caller has stepped nothing since the last `update`, so the contact slip
+        that update computed (if it computed one) is this state's, and is used again: the same
+        numbers, one `contact_slip` a sliding step instead of two."""
+        if fresh and self._fresh is not None:
+            sx, sy, height = self._fresh
+        else:
+            sx, sy, height = self.contact_slip(qpos, qvel)
         speed = np.sqrt(sx * sx + sy * sy)
         normal = np.maximum(sensordata[:, self.contact], 0.0)
         scale = np.where(self.sliding & (speed > 0.0), self.mu * normal, 0.0)
