@@ -338,9 +338,17 @@ class SlideFriction:
     def flags(self, steps: np.ndarray) -> np.ndarray:
         """Whether each wheel slid during the physics step that ended after ``steps`` steps,
         shape (len(steps), nsim, 2) bool (False at step 0, the settled start)."""
+        steps = np.asarray(steps)
         out = np.zeros((len(steps), self.nsim, 2), dtype=bool)
-        for step, sim, wheel, state in self.events:  # in order: a later switch overrides
-            out[steps > step, sim, wheel] = state
+        switches: dict[tuple[int, int], tuple[list[int], list[bool]]] = {}
+        for step, sim, wheel, state in self.events:  # in order: each wheel's in time order
+            at, states = switches.setdefault((sim, wheel), ([], []))
+            at.append(step)
+            states.append(state)
+        for (sim, wheel), (at, states) in switches.items():
+            # A sample after step s shows the wheel's last switch made at a step before s.
+            last = np.searchsorted(np.array(at), steps, side="left") - 1
+            out[:, sim, wheel] = np.where(last >= 0, np.array(states)[last], False)
         return out
 
     def forget(self) -> None:
