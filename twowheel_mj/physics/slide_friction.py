@@ -30,6 +30,7 @@ operations in both (so a batch equals the single runs bit for bit).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import mujoco
@@ -258,6 +259,8 @@ class SlideFriction:
           sensordata: the sensors of the step just taken, shape (nsim, nsensordata).
           among: the simulations to judge, shape (nsim,) bool; None: all.
         """
+        if self.nsim == 1 and among is None:  # a single run, every sliding step: plain floats
+            return self._update_one(step, qpos, qvel, sensordata)
         judged = self.enabled if among is None else self.enabled & among
         rows = judged[:, None]  # only the judged simulations' state moves
         normal = sensordata[:, self.contact]
@@ -295,6 +298,53 @@ class SlideFriction:
             state = bool(self.sliding[sim, wheel])
             self.events.append((int(steps[sim]), int(sim), int(wheel), state))
         return np.flatnonzero(switched.any(axis=1))
+
+    def _update_one(self, step, qpos, qvel, sensordata) -> np.ndarray:
+        """`update` of one simulation (every simulation judged) in Python floats and bools: the
+        same comparisons on the same numbers (``x ** 2`` of a float array is ``x * x``), so the
+        same switches, state and events as the array path."""
+        if not self.enabled[0]:
+            self._fresh = None
+            return np.zeros(0, dtype=np.int64)
+        n0, a0, b0, n1, a1, b1 = sensordata[0, self._cone_rows].tolist()
+        share = (1 - ON_CONE) * float(self.mu[0, 0])
+        c0, c1 = share * n0, share * n1
+        cone = (a0 * a0 + b0 * b0 >= c0 * c0, a1 * a1 + b1 * b1 >= c1 * c1)
+        air = (n0 <= 0.0, n1 <= 0.0)
+        sliding = (bool(self.sliding[0, 0]), bool(self.sliding[0, 1]))
+        busy = (cone[0] or air[0] or sliding[0], cone[1] or air[1] or sliding[1])
+        self._fresh = None
+        if not (busy[0] or busy[1]):
+            return np.zeros(0, dtype=np.int64)  # every wheel grips with room: nothing to judge
+        self._fresh = self.contact_slip(qpos, qvel)
+        slip_x, slip_y = self._fresh[0][0].tolist(), self._fresh[1][0].tolist()
+        calm, last = self.calm[0].tolist(), self.last_slip[0].tolist()
+        switched = []
+        for k in (0, 1):
+            sx, sy = slip_x[k], slip_y[k]
+            speed = math.sqrt(sx * sx + sy * sy)
+            start = (not sliding[k] and (cone[k] or air[k]) and speed > SLIDE_SPEED
+                     and (busy[1 - k] or speed > LONE_SLIDE_SPEED))  # fmt: skip
+            calm[k] = calm[k] + 1 if sliding[k] and speed < GRIP_SPEED else 0
+            turned = sx * last[k][0] + sy * last[k][1] < 0.0
+            last[k] = [sx, sy]
+            stop = sliding[k] and (calm[k] >= GRIP_CHECKS or turned)
+            switched.append(start or stop)
+        self.calm[0] = calm
+        self.last_slip[0] = last
+        if not (switched[0] or switched[1]):
+            return np.zeros(0, dtype=np.int64)
+        step = int(np.broadcast_to(step, (1,))[0])
+        for wheel in (0, 1):
+            if switched[wheel]:
+                state = not sliding[wheel]
+                self.sliding[0, wheel] = state
+                self.calm[0, wheel] = 0
+                self.models[0].geom_condim[self.geoms[wheel]] = (
+                    1 if state else self.grip_condim[wheel]
+                )
+                self.events.append((step, 0, wheel, state))
+        return np.zeros(1, dtype=np.int64)
 
     def judges(self, row: np.ndarray) -> bool:
         """Whether `update` of a single run (simulation 0) would judge anything on its sensors
