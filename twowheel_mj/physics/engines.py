@@ -169,13 +169,10 @@ class SingleEngine:
             return
         qpos, qvel, wheels = data.qpos[None], data.qvel[None], slide.bodies
         motors, command = slide.motors, data.ctrl[slide.motors].copy()
-        fresh = False  # whether the last slide update saw this state (none yet in this call)
         while nstep:
             n = nstep
             if slide.sliding.any():
-                data.xfrc_applied[wheels] = slide.forces(
-                    qpos, qvel, self.sensordata[None], fresh=fresh
-                )[0]
+                data.xfrc_applied[wheels] = slide.forces(qpos, qvel, self.sensordata[None])[0]
                 data.ctrl[motors] = slide.servo_ctrl(command[None], qvel)[0]
                 n = 1
             else:
@@ -187,7 +184,6 @@ class SingleEngine:
                 slide.sliding.any()
             ):
                 data.xfrc_applied[wheels] = 0.0
-            fresh = True
         data.ctrl[motors] = command
 
     def fine(self, row: np.ndarray) -> bool:
@@ -354,7 +350,6 @@ class BatchEngine:
         else:
             left = np.full(self.nsim, nstep)
             command = self._ctrl[:, slide.motors].copy()
-            fresh = False  # whether the last slide update saw this state (every `_switch` does)
             while True:
                 going = self.alive & (left > 0)
                 if not going.any():
@@ -365,17 +360,15 @@ class BatchEngine:
                     self._call(self.batch.step, end, among=bulk, nstep=int(n))
                     left[bulk] = 0
                     self._switch(bulk, nstep - left)
-                    fresh = True
                 if single.any():
                     self._xfrc[:, slide.bodies] = slide.forces(
-                        self._qpos, self._qvel, self.sensordata, fresh=fresh
+                        self._qpos, self._qvel, self.sensordata
                     )
                     self._ctrl[:, slide.motors] = slide.servo_ctrl(command, self._qvel)
                     self._call(self.batch.step, end, among=single, nstep=1)
                     self._ctrl[:, slide.motors] = command
                     left[single] -= 1
                     self._switch(single, nstep - left)
-                    fresh = True
         self._step += nstep
         if self._progress is not None:
             self._progress(nstep * self.nsim)

@@ -143,7 +143,7 @@ class SlideFriction:
         self.calm = np.zeros((self.nsim, 2), dtype=np.int64)  # checks in a row below GRIP_SPEED
         self.last_slip = np.zeros((self.nsim, 2, 2))  # each contact's slip at the last check
         self.mu = np.zeros((self.nsim, 1))
-        self._fresh: tuple[np.ndarray, ...] | None = None  # the last `update`'s contact slip
+        self._fresh: tuple | None = None  # (qpos, qvel, contact slip) last computed, `_slip_of`
         self.events: list[tuple[int, int, int, bool]] = []
         """Each switch: (physics step after which it happened, simulation, wheel 0 left / 1
         right, True when the wheel started to slide, False when it gripped again)."""
@@ -205,6 +205,18 @@ class SlideFriction:
         big_x = omega[0] + spin * ax
         big_y = omega[1] + spin * ay
         return vx - height * big_y, vy + height * big_x, height
+
+    def _slip_of(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
+        """`contact_slip`, computed again only when the state differs from the last one it was
+        computed on: it is a function of qpos and qvel alone, and the force before a sliding
+        step reads the state the slide update after the last step read (one `contact_slip` a
+        sliding step instead of two, the same numbers)."""
+        last = self._fresh
+        if last is not None and np.array_equal(last[0], qpos) and np.array_equal(last[1], qvel):
+            return last[2]
+        slip = self.contact_slip(qpos, qvel)
+        self._fresh = (qpos.copy(), qvel.copy(), slip)
+        return slip
 
     def _contact_slip_one(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
         """`contact_slip` of one simulation (qpos (nq,), qvel (nv,)) in Python floats: the same
@@ -268,11 +280,9 @@ class SlideFriction:
         on_cone = t1 * t1 + t2 * t2 >= ((1 - ON_CONE) * self.mu * normal) ** 2
         # Off the floor (no contact force) a wheel whose rim outruns the ground lands sliding.
         airborne = normal <= 0.0
-        self._fresh = None
         if not ((on_cone | airborne | self.sliding) & rows).any():
             return np.zeros(0, dtype=np.int64)  # every wheel grips with room: nothing to judge
-        self._fresh = self.contact_slip(qpos, qvel)
-        sx, sy, _ = self._fresh
+        sx, sy, _ = self._slip_of(qpos, qvel)
         speed = np.sqrt(sx * sx + sy * sy)
         # A wheel on its cone beside one with room left slides only once its slip runs away.
         partner = (on_cone | airborne | self.sliding)[:, ::-1]
@@ -304,7 +314,6 @@ class SlideFriction:
         same comparisons on the same numbers (``x ** 2`` of a float array is ``x * x``), so the
         same switches, state and events as the array path."""
         if not self.enabled[0]:
-            self._fresh = None
             return np.zeros(0, dtype=np.int64)
         n0, a0, b0, n1, a1, b1 = sensordata[0, self._cone_rows].tolist()
         share = (1 - ON_CONE) * float(self.mu[0, 0])
@@ -313,11 +322,10 @@ class SlideFriction:
         air = (n0 <= 0.0, n1 <= 0.0)
         sliding = (bool(self.sliding[0, 0]), bool(self.sliding[0, 1]))
         busy = (cone[0] or air[0] or sliding[0], cone[1] or air[1] or sliding[1])
-        self._fresh = None
         if not (busy[0] or busy[1]):
             return np.zeros(0, dtype=np.int64)  # every wheel grips with room: nothing to judge
-        self._fresh = self.contact_slip(qpos, qvel)
-        slip_x, slip_y = self._fresh[0][0].tolist(), self._fresh[1][0].tolist()
+        slip = self._slip_of(qpos, qvel)
+        slip_x, slip_y = slip[0][0].tolist(), slip[1][0].tolist()
         calm, last = self.calm[0].tolist(), self.last_slip[0].tolist()
         switched = []
         for k in (0, 1):
@@ -360,20 +368,11 @@ class SlideFriction:
         return bool(a0 * a0 + b0 * b0 >= c0 * c0 or n0 <= 0.0
                     or a1 * a1 + b1 * b1 >= c1 * c1 or n1 <= 0.0)  # fmt: skip
 
-    def forces(
-        self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray, *, fresh: bool = False
-    ) -> np.ndarray:
+    def forces(self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray) -> np.ndarray:
         """``xfrc_applied`` rows of the two wheel bodies: Coulomb friction on each sliding wheel
         at its contact point, zero on a gripping one, shape (nsim, 2, 6) (N, N m; world frame,
-        about the wheel's centre of mass).
-
-        ``fresh``: the caller has stepped nothing since the last `update`, so the contact slip
-        that update computed (if it computed one) is this state's, and is used again: the same
-        numbers, one `contact_slip` a sliding step instead of two."""
-        if fresh and self._fresh is not None:
-            sx, sy, height = self._fresh
-        else:
-            sx, sy, height = self.contact_slip(qpos, qvel)
+        about the wheel's centre of mass)."""
+        sx, sy, height = self._slip_of(qpos, qvel)
         speed = np.sqrt(sx * sx + sy * sy)
         normal = np.maximum(sensordata[:, self.contact], 0.0)
         scale = np.where(self.sliding & (speed > 0.0), self.mu * normal, 0.0)
