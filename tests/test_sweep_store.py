@@ -189,3 +189,61 @@ def test_only_finished_parts_count_and_the_folder_always_goes(tmp_path):
     resumed = _store(out, resume=True)
     assert resumed.stored_keys() == set(ORDER)
     assert resumed.finish(ORDER) == 6 and not parts.exists()
+
+
+STATUS_COLUMNS = ("case_key", "v_left", "status")
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_the_rows_not_ok_are_counted_once_each(tmp_path, suffix):
+    """`stopped`: the assembled rows whose status is not "ok" (a row stored twice, once)."""
+    if suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    rows = [
+        {"case_key": key, "v_left": 0.5, "status": status}
+        for key, status in zip(ORDER, ["ok", "slid", "ok", "fell", "slid", "ok"], strict=True)
+    ]
+    with SweepStore(tmp_path / f"s{suffix}", STATUS_COLUMNS, text_columns=("status",)) as store:
+        assert store.stopped == 0  # before any finish
+        store.write_chunk(rows)
+        store.write_chunk(rows[1:2])  # K1 again: its first row is the one assembled
+        assert store.finish(ORDER) == 6
+        assert store.stopped == 3
+    with _store(tmp_path / f"n{suffix}") as store:  # no status column: none stopped
+        store.write_chunk(ROWS)
+        assert store.finish(ORDER) == 6 and store.stopped == 0
+
+
+def test_many_parts_are_assembled_with_a_few_files_open_at_once(tmp_path):
+    """Twenty parts of two rows, the order taking each part's first row, then each second: the
+    first parts are closed (at most 16 open) and opened again."""
+    keys = [_key(i) for i in range(40)]
+    rows = [_row(key, float(i)) for i, key in enumerate(keys)]
+    out = tmp_path / "map.csv"
+    with _store(out) as store:
+        for i in range(20):
+            store.write_chunk([rows[i], rows[i + 20]])
+        assert store.finish(keys) == 40
+    assert out.read_bytes() == csv_text(COLUMNS, rows, header=True).encode()
+
+
+def test_keys_over_two_to_the_63_keep_every_digit(tmp_path):
+    """Keys above 2**63 (8-byte unsigned), beside small ones and an empty part: no key is
+    rounded into its neighbour (a float64 holds 53 bits)."""
+    high = [f"{0xFFFFFFFFFFFFFF00 + i:016x}" for i in range(4)]
+    low = [_key(i) for i in range(2)]
+    order = [high[2], low[1], high[0], high[3], low[0], high[1]]
+    out = tmp_path / "map.csv"
+    out.write_text(",".join(COLUMNS) + "\n")  # a stored output with no row
+    with _store(out, resume=True) as store:
+        store.write_chunk([_row(k, 1.0) for k in low])
+        store.write_chunk([_row(k, 2.0) for k in high])
+        assert store.finish(order) == 6
+    with out.open(newline="") as stream:
+        assert [c[0] for c in list(csv.reader(stream))[1:]] == order
+
+
+def test_format_value_writes_a_numpy_float_as_its_number():
+    import numpy as np
+
+    assert format_value(np.float64(0.1)) == "0.1"  # not "np.float64(0.1)" (its repr)

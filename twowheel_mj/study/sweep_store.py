@@ -59,11 +59,11 @@ PARTS_SUFFIX = ".parts"
 
 
 def format_value(value: Any) -> str:
-    """A cell as CSV text: floats round-trip (``repr``, 17 significant digits), tuples as
-    space-separated numbers."""
+    """A cell as CSV text: floats round-trip (``str`` is the shortest text that reads back as
+    the same float, a numpy float's too), tuples as space-separated numbers."""
     if isinstance(value, tuple):
         return " ".join(str(v) for v in value)
-    return repr(value) if isinstance(value, float) else str(value)
+    return str(value)
 
 
 def csv_text(columns: Sequence[str], rows: Iterable[Mapping[str, Any]], *, header: bool) -> str:
@@ -211,7 +211,7 @@ class SweepStore:
         """(line number, cells) of a CSV file, the header first; with ``offsets``, (line
         number, (byte offset, cells)). A line that is not whole (no line end), not UTF-8 or not
         CSV, or a cell holding a line break, is refused naming the line."""
-        at = {"number": 0, "offset": 0}
+        at = {"number": 0}  # and "offset", set with each line before it is read
 
         def lines() -> Iterator[str]:
             with open(source, "rb") as stream:
