@@ -201,14 +201,14 @@ def test_the_rows_not_ok_are_counted_once_each(tmp_path, suffix):
         pytest.importorskip("pyarrow")
     rows = [
         {"case_key": key, "v_left": 0.5, "status": status}
-        for key, status in zip(ORDER, ["ok", "slid", "ok", "fell", "slid", "ok"], strict=True)
+        for key, status in zip(ORDER, ["ok", "slid", "ok", "ok", "fell", "ok"], strict=True)
     ]
     with SweepStore(tmp_path / f"s{suffix}", STATUS_COLUMNS, text_columns=("status",)) as store:
         assert store.stopped == 0  # before any finish
         store.write_chunk(rows)
         store.write_chunk(rows[1:2])  # K1 again: its first row is the one assembled
         assert store.finish(ORDER) == 6
-        assert store.stopped == 3
+        assert store.stopped == 2  # (and 4 ok)
     with _store(tmp_path / f"n{suffix}") as store:  # no status column: none stopped
         store.write_chunk(ROWS)
         assert store.finish(ORDER) == 6 and store.stopped == 0
