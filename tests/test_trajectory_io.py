@@ -169,3 +169,29 @@ def test_segment_ends_are_each_segments_last_sample():
     assert ends.dtype == int
     assert run.segment_end_indices(1).tolist() == [1]
     assert run.segment_end_indices(0).tolist() == []
+
+
+def test_a_first_segment_without_samples_ends_at_the_first_sample():
+    run = _trajectory()
+    shifted = Trajectory(**{**run.__dict__, "segment": np.array([1, 1, 2, 2, 2])})
+    assert shifted.segment_end_indices(3).tolist() == [0, 1, 4]
+
+
+def test_csv_numbers_with_an_exponent_keep_the_lower_case_e(tmp_path):
+    run = _trajectory()
+    run.lift[1, 0] = 1e-20  # (the samples are made here: changing one is ours to do)
+    run.to_csv(tmp_path / "run.csv")
+    rows = list(csv.reader((tmp_path / "run.csv").read_text().splitlines()))
+    assert rows[2][CSV_COLUMNS.index("lift_left")] == "9.9999999999999995e-21"  # as %.17g
+
+
+def test_an_npz_with_pickled_objects_is_refused(tmp_path):
+    """`from_npz` loads no pickle: a file whose arrays hold Python objects (which unpickling
+    could run code from) is an error, not a trajectory."""
+    run = _trajectory()
+    run.to_npz(tmp_path / "run.npz")
+    arrays = dict(np.load(tmp_path / "run.npz"))
+    arrays["t"] = np.array([{"not": "numbers"}] * N, dtype=object)
+    np.savez(tmp_path / "objects.npz", **arrays)
+    with pytest.raises(ValueError, match="allow_pickle"):
+        Trajectory.from_npz(tmp_path / "objects.npz")
