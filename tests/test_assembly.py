@@ -155,3 +155,26 @@ def test_command_kinematics_composes_the_pieces_in_closed_form():
     np.testing.assert_allclose(got, _reference(pose0, speeds, 0.5, at), rtol=0, atol=1e-14)  # (0)
     assert got.shape == (6, 3)
     np.testing.assert_array_equal(got[0], pose0)
+
+
+@pytest.mark.parametrize(
+    ("planned", "turns"),
+    [(0.5 + 4 * math.pi, 2), (0.5 - 4 * math.pi, -2), (-2.5, 0)],
+)
+def test_the_heading_takes_the_planned_branch_of_the_first_sample(vehicle, planned, turns):
+    """Measured 0, 3, 6 rad (read as 0, 3, -0.28 from the quaternion; unwrapped): moved by the
+    whole turns between the plan's initial heading and the first sample's (-2.5 rad is 0
+    turns from 0, though 1 turn below the second sample's 3)."""
+    headings = np.array([0.0, 3.0, 6.0])
+    sensors = np.zeros((3, vehicle.model.nsensordata))
+    slices = vehicle.sensor_slices()
+    sensors[:, slices["axle_quat"]] = np.column_stack(
+        [np.cos(headings / 2), np.zeros(3), np.zeros(3), np.sin(headings / 2)]
+    )
+    recording = Recording(
+        steps=np.arange(3), sensors=sensors, ctrl=np.zeros((3, 2)), segment=np.zeros(3, int),
+        timestep=DT, command_steps=np.array([0]), commands=np.zeros((1, 2)),
+    )  # fmt: skip
+    run = build_trajectory(vehicle, recording, (0.0, 0.0, planned))
+    # 1e-14: the quaternion's round trip (measured 0 here)
+    np.testing.assert_allclose(run.pose[:, 2], headings + 2 * math.pi * turns, rtol=0, atol=1e-14)
