@@ -10,6 +10,7 @@ time of a segment is its planned duration, and an S-curve's acceleration never j
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -82,6 +83,7 @@ RAMP = {
     ("rest", "at-speed", 5.0): [(0, 0), (2, 1), (6, 1)],
     ("rest", "at-speed", 1.0): [(0, 0), (2, 1), (2, 1)],  # d = ramp / 2: the top, no hold
     ("rest", "at-speed", 0.25): [(0, 0), (1, 0.5)],  # a ramp to peak sqrt(2 d / ramp)
+    ("rest", "at-speed", 0.765625): [(0, 0), (1.75, 0.875)],  # p = 0.875: d = p^2 ramp / 2
     ("at-speed", "at-speed", 5.0): [(0, 1), (5, 1)],
 }
 
@@ -126,69 +128,68 @@ def test_ramp_knots_of_halts_and_of_several_segments():
 
 def test_a_segment_too_short_to_stop_from_speed_is_refused_with_what_to_change():
     with pytest.raises(ValueError, match=(
-        r"^segments\[0\] lasts 0.5 s, too short to stop from speed at max_accel 1 m/s\^2 "
+        r"^segments\[0\] lasts 0.9 s, too short to stop from speed at max_accel 1 m/s\^2 "
         r"\(needs 1 s\): raise max_accel or start at rest$"
     )):  # fmt: skip
-        profile_program(_program((*V, 0.5)), start="at-speed", max_accel=1.0)
+        profile_program(_program((*V, 0.9)), start="at-speed", max_accel=1.0)
 
 
 # --- the S-curve -----------------------------------------------------------------------------
 
-# V = (1, 2) m/s at A = 2 m/s^2, J = 8 m/s^3: of the scale, a = 1 /s, j = 4 /s^2; a full ramp
-# 0 -> 1 is a jerk phase of a / j = 0.25 s (to 0.125), a hold at a of 0.75 s (to 0.875) and a
-# jerk phase back: T(1) = 1 / a + a / j = 1.25 s. Knot (time, scale, bend of the scale ending
-# there: +-j / 2).
-UP = [(0.25, 0.125, 2), (1.0, 0.875, 0), (1.25, 1, -2)]
+# V = (1, 2) m/s at A = 4 m/s^2, J = 16 m/s^3: of the scale, a = 2 /s, j = 8 /s^2 (a^2 / j = 0.5,
+# unlike 1 / j or a j); a full ramp 0 -> 1 is a jerk phase of a / j = 0.25 s (to 0.25), a hold at
+# a of 0.25 s (to 0.75) and a jerk phase back: T(1) = 1 / a + a / j = 0.75 s. Knot (time, scale,
+# bend of the scale in the interval ending there: +-j / 2).
+UP = [(0.25, 0.25, 4), (0.5, 0.75, 0), (0.75, 1, -4)]
+A, J = 4.0, 16.0
 
 
 def _down(t):
-    return [(t + 0.25, 0.875, -2), (t + 1.0, 0.125, 0), (t + 1.25, 0, 2)]
+    return [(t + 0.25, 0.75, -4), (t + 0.5, 0.25, 0), (t + 0.75, 0, 4)]
 
 
 SCURVE = {
     ("rest", "rest", 3.0): [(0, 0, 0), *UP, (3, 1, 0), *_down(3)],
-    ("at-speed", "rest", 2.0): [(0, 1, 0), (1.375, 1, 0), *_down(1.375)],
-    ("at-speed", "rest", 0.625): [(0, 1, 0), (0, 1, 0), *_down(0)],  # d = T / 2
-    ("rest", "at-speed", 2.0): [(0, 0, 0), *UP, (2.625, 1, 0)],
+    ("at-speed", "rest", 2.0): [(0, 1, 0), (1.625, 1, 0), *_down(1.625)],
+    ("at-speed", "rest", 0.375): [(0, 1, 0), (0, 1, 0), *_down(0)],  # d = T / 2
+    ("rest", "at-speed", 2.0): [(0, 0, 0), *UP, (2.375, 1, 0)],
     ("at-speed", "at-speed", 2.0): [(0, 1, 0), (2, 1, 0)],
 }
 
 
+def _scurve(program, **options):
+    return profile_program(program, profile="scurve", max_accel=A, max_jerk=J, **options)
+
+
 @pytest.mark.parametrize(("start", "end", "duration"), list(SCURVE))
 def test_scurve_knots_of_one_segment(start, end, duration):
-    program = _program((*V, duration))
-    profile = profile_program(
-        program, profile="scurve", start=start, end=end, max_accel=2.0, max_jerk=8.0
-    )
+    profile = _scurve(_program((*V, duration)), start=start, end=end)
     knots = SCURVE[start, end, duration]
     assert profile.times.tolist() == [t for t, _, _ in knots]
     assert profile.speeds.tolist() == [(s * V).tolist() for _, s, _ in knots]
     assert profile.bends.tolist() == [(q * V).tolist() for _, _, q in knots[1:]]
     assert profile.segment_ends.tolist() == [knots[-1][0]]
-    assert _command_time(profile, 0) == pytest.approx(duration, abs=1e-14)  # (4.4e-16)
-    assert (profile.profile, profile.max_accel, profile.max_jerk) == ("scurve", 2.0, 8.0)
+    assert _command_time(profile, 0) == pytest.approx(duration, abs=1e-14)  # (8.9e-16)
+    assert (profile.profile, profile.max_accel, profile.max_jerk) == ("scurve", A, J)
 
 
 @pytest.mark.parametrize(
     ("start", "end", "duration"),
-    [("rest", "rest", 1.0), ("rest", "rest", 0.05), ("rest", "at-speed", 0.5),
+    [("rest", "rest", 0.5), ("rest", "rest", 0.05), ("rest", "at-speed", 0.3),
      ("rest", "at-speed", 0.02), ("rest", "rest", 3.0), ("at-speed", "rest", 0.7)],
 )  # fmt: skip
 def test_scurve_short_segments_keep_their_command_time_and_limits(start, end, duration):
-    """Shorter than a ramp (1.25 s) up and down, or half of it to speed: a lower peak p with
+    """Shorter than a ramp (0.75 s) up and down, or half of it to speed: a lower peak p with
     p T(p) = d (up and down; half of it to speed), whether the peak reaches the acceleration
-    limit (1.0, 0.5 s: p > a^2 / j = 0.25) or not (0.05, 0.02 s)."""
-    profile = profile_program(
-        _program((*V, duration)), profile="scurve", start=start, end=end, max_accel=2.0,
-        max_jerk=8.0,
-    )  # fmt: skip
-    assert _command_time(profile, 0) == pytest.approx(duration, rel=1e-14)  # (1.0e-15)
+    limit (0.5, 0.3 s: p > a^2 / j = 0.5) or not (0.05, 0.02 s)."""
+    profile = _scurve(_program((*V, duration)), start=start, end=end)
+    assert _command_time(profile, 0) == pytest.approx(duration, rel=1e-14)  # (8.7e-16)
     t = np.linspace(0.0, profile.duration, 20001)
     slope = profile.slope_at(t)
     h = t[1] - t[0]
-    assert np.max(np.abs(slope)) <= 2.0 * (1 + 1e-12)  # the acceleration limit A (reached)
-    # the jerk J: the slope's steps at most J h (round-off over it: measured 3.9e-12)
-    assert np.max(np.abs(np.diff(slope, axis=0))) <= 8.0 * h * (1 + 4e-11)
+    assert np.max(np.abs(slope)) <= A * (1 + 1e-12)  # the acceleration limit (reached)
+    # the jerk J: the slope's steps at most J h (round-off over it: measured 3.5e-12)
+    assert np.max(np.abs(np.diff(slope, axis=0))) <= J * h * (1 + 4e-11)
     scale = profile.speeds_at(t)[:, 1] / 2.0
     assert np.max(scale) <= 1.0 + 1e-12
     assert scale[-1] == pytest.approx(0.0 if end == "rest" else np.max(scale), abs=1e-12)
@@ -204,42 +205,53 @@ def test_scurve_halts_and_the_default_jerk():
     assert profile.speeds[-1].tolist() == [0, 0]  # the last halt, at speed: its own zero
 
 
+@pytest.mark.parametrize("scurve", [False, True])
+def test_an_empty_moving_segment_holds_its_speeds_only_at_the_end(scurve):
+    """A moving segment of no duration: nothing to run, so rest, unless it ends the run at
+    speed, where its speeds are the command left in effect."""
+    make = _scurve if scurve else lambda p, **o: profile_program(p, max_accel=A, **o)
+    last = make(_program((*V, 0.0)), end="at-speed")
+    assert last.times.tolist() == [0.0, 0.0] and last.speeds.tolist() == [[0, 0], [1, 2]]
+    inner = make(_program((*V, 0.0), (*V, 1.0)), end="at-speed")
+    assert inner.times[:2].tolist() == [0.0, 0.0] and inner.speeds[:2].tolist() == [[0, 0]] * 2
+
+
 def test_scurve_too_short_to_stop_from_speed_is_refused_with_what_to_change():
     with pytest.raises(ValueError, match=(
-        r"^segments\[0\] lasts 0.5 s, too short to stop from speed at max_accel 2 m/s\^2 and "
-        r"max_jerk 8 m/s\^3 \(needs 0.625 s\): raise them or start at rest$"
+        r"^segments\[0\] lasts 0.3 s, too short to stop from speed at max_accel 4 m/s\^2 and "
+        r"max_jerk 16 m/s\^3 \(needs 0.375 s\): raise them or start at rest$"
     )):  # fmt: skip
-        profile_program(_program((*V, 0.5)), profile="scurve", start="at-speed", max_accel=2.0,
-                        max_jerk=8.0)  # fmt: skip
+        _scurve(_program((*V, 0.3)), start="at-speed")
 
 
 def test_s_ramp_pieces_up_down_and_short():
-    # a = 1 /s, j = 4 /s^2 (a^2 / j = 0.25): from 0.5 to 2, a rise of 1.5: jerk 0.25 s, hold
+    # a = 2 /s, j = 8 /s^2 (a^2 / j = 0.5): from 0.5 to 2, a rise of 1.5: jerk 0.25 s, hold
+    # 0.5 s (at a: 1.5 / 2 - 0.25), jerk 0.25 s
     v = np.array([0.0, 1.0])  # a wheel at rest: its bend is 0, not 0 / 0
-    pieces = profiles._s_ramp(1.0, v, 0.5, 2.0, 1.0, 4.0)
+    pieces = profiles._s_ramp(1.0, v, 0.5, 2.0, 2.0, 8.0)
     assert [(t, s.tolist(), q.tolist()) for t, s, q in pieces] == [
-        (1.25, [0, 0.625], [0, 2]), (2.5, [0, 1.875], [0, 0]), (2.75, [0, 2.0], [0, -2])
+        (1.25, [0, 0.75], [0, 4]), (1.75, [0, 1.75], [0, 0]), (2.0, [0, 2.0], [0, -4])
     ]  # fmt: skip
-    pieces = profiles._s_ramp(0.0, v, 2.0, 0.5, 1.0, 4.0)  # the same, down
+    pieces = profiles._s_ramp(0.0, v, 2.0, 0.5, 2.0, 8.0)  # the same, down
     assert [(t, s[1], q[1]) for t, s, q in pieces] == [
-        (0.25, 1.875, -2), (1.5, 0.625, 0), (1.75, 0.5, 2)
+        (0.25, 1.75, -4), (0.75, 0.75, 0), (1.0, 0.5, 4)
     ]  # fmt: skip
-    pieces = profiles._s_ramp(0.0, v, 1.0, 1.25, 1.0, 4.0)  # 0.25: the jerk phases meet
-    assert [(t, s[1], q[1]) for t, s, q in pieces] == [(0.25, 1.125, 2), (0.5, 1.25, -2)]
-    pieces = profiles._s_ramp(0.0, v, 1.0, 1.0625, 1.0, 4.0)  # shorter: sqrt(rise / j)
-    assert [(t, s[1], q[1]) for t, s, q in pieces] == [(0.125, 1.03125, 2), (0.25, 1.0625, -2)]
+    pieces = profiles._s_ramp(0.0, v, 1.0, 1.5, 2.0, 8.0)  # a^2 / j: the jerk phases meet
+    assert [(t, s[1], q[1]) for t, s, q in pieces] == [(0.25, 1.25, 4), (0.5, 1.5, -4)]
+    pieces = profiles._s_ramp(0.0, v, 1.0, 1.125, 2.0, 8.0)  # shorter: sqrt(rise / j)
+    assert [(t, s[1], q[1]) for t, s, q in pieces] == [(0.125, 1.0625, 4), (0.25, 1.125, -4)]
 
 
-@pytest.mark.parametrize(("rise", "time"), [(1.5, 1.75), (0.25, 0.5), (0.0625, 0.25)])
+@pytest.mark.parametrize(("rise", "time"), [(1.5, 1.0), (0.5, 0.5), (0.125, 0.25)])
 def test_s_ramp_time_is_the_pieces_length(rise, time):
-    assert profiles._s_ramp_time(rise, 1.0, 4.0) == time  # a = 1, j = 4: by hand, as above
+    assert profiles._s_ramp_time(rise, 2.0, 8.0) == time  # a = 2, j = 8: by hand, as above
 
 
-@pytest.mark.parametrize("tau", [0.05, 0.125, 0.2, 1.0, 3.0])
+@pytest.mark.parametrize("tau", [0.05, 0.1, 0.25, 0.4, 1.0, 3.0])
 def test_s_peak_covers_the_command_time(tau):
-    """p T(p) = tau, T written here: p / a + a / j from p = a^2 / j (0.25) up, 2 sqrt(p / j)
-    below (tau = 0.125 is that corner)."""
-    a, j = 1.0, 4.0
+    """p T(p) = tau, T written here: p / a + a / j from p = a^2 / j (0.5) up, 2 sqrt(p / j)
+    below (tau = 0.25 is that corner)."""
+    a, j = 2.0, 8.0
     p = profiles._s_peak(tau, a, j)
     ramp = p / a + a / j if p >= a * a / j else 2.0 * math.sqrt(p / j)
     assert p * ramp == pytest.approx(tau, rel=1e-15)  # round-off (measured 1.5e-16)
@@ -269,6 +281,29 @@ def test_blend_knots_of_two_segments():
     )
     assert times == [0.0, 3.5, 4.0, 4.5, 7.0] and labels == [0, 0, 1, 1]
     assert ends == [4.0, 7.0]
+
+
+@pytest.mark.parametrize("end", ["rest", "at-speed"])
+@pytest.mark.parametrize("start", ["rest", "at-speed"])
+def test_blends_keep_a_small_programs_lines_from_rest_or_speed(start, end):
+    """Straights joined by spins (each corner cut): the straights' durations are planned so that
+    the path is back on the next straight's line in its middle and ends on the planned end
+    point, from rest or at speed and to either (5e-15 m: round-off, measured 4.9e-16)."""
+    program = Program(
+        (Segment.straight(2.0), Segment.spin(math.pi / 2, half_width=L), Segment.straight(1.5),
+         Segment.spin(-2.0, half_width=L), Segment.straight(1.0)),
+        half_width=L,
+    )  # fmt: skip
+    profile = profile_program(program, transition="blend", start=start, end=end, max_accel=4.0)
+    waypoints = program.waypoints()
+    end_pose = profile.pose(profile.duration)
+    assert math.dist(end_pose[:2], waypoints[-1, :2]) < 5e-15
+    middle = profile.pose((profile.segment_ends[1] + profile.segment_ends[2]) / 2)
+    heading = waypoints[2, 2]
+    normal = np.array([-math.sin(heading), math.cos(heading)])
+    assert abs((middle[:2] - waypoints[2, :2]) @ normal) < 5e-15
+    assert profile.speeds[0].tolist() == ([1.0, 1.0] if start == "at-speed" else [0.0, 0.0])
+    assert profile.speeds[-1].tolist() == ([1.0, 1.0] if end == "at-speed" else [0.0, 0.0])
 
 
 def test_a_segment_shorter_than_its_blends_is_refused_with_what_to_change():
@@ -343,6 +378,22 @@ def test_bends_add_their_quadratic_and_its_slope():
     # q u (u - w): at u = 0.5 of 2: -0.75 q; the middle: -w^2 / 4 q; slope + q (2 u - w)
     assert bent.speeds_at(t).tolist() == [[-0.25, 1.25], [0, 2], [1.5, 2], [2, 2]]
     assert bent.slope_at(t).tolist() == [[0, 2], [1, 1], [0, 0], [1, 0]]
+
+
+def test_the_command_at_and_past_a_jump_divides_by_no_zero():
+    """A jump is an interval of zero width: its slope is 0, read without dividing by 0."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a RuntimeWarning (0 / 0) fails the test
+        t = np.array([1.0, 3.0, 4.0])
+        assert JUMPY.speeds_at(t).tolist() == [[2, 2], [4, 4], [4, 4]]
+        assert JUMPY.slope_at(t).tolist() == [[-1, -1], [0, 0], [0, 0]]
+
+
+def test_bends_outside_the_command_hold_its_ends_slope():
+    bent = _hand([0, 2, 4], [[0, 0], [2, 2], [2, 2]], [0, 0], bends=[[1, -1], [0.5, 0]])
+    # before it, the first interval's slope at its start; after it, the last one's at its end
+    assert bent.slope_at(np.array([-0.5, 5.0])).tolist() == [[-1, 3], [1, 0]]
+    assert bent.speeds_at(np.array([-0.5, 5.0])).tolist() == [[0, 0], [2, 2]]
 
 
 def test_initial_speeds_at_speed_are_the_first_knots():
@@ -468,3 +519,7 @@ def test_closest_approach_of_a_straight_line():
     # nearest of those
     near = profile.closest_approach([[1.2345, 0.0]], samples=5)
     assert near.shape == (1,) and near[0] == pytest.approx(0.0045, abs=1e-12)
+    # by default 1001 samples (4 mm apart), then 201 (40 um apart) around the nearest (1.236 m):
+    # 1.2345 m falls half-way between two of those
+    default = profile.closest_approach([[1.2345, 0.0]])
+    assert default[0] == pytest.approx(2e-5, abs=1e-12)

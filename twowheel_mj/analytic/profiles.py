@@ -605,7 +605,6 @@ def _scurve_knots(
         top = float(np.max(np.abs(v)))
         up = not (k == 0 and at_speed)
         down = not (k == last and keep_going)
-        points = []
         if top == 0.0 or d == 0.0:
             points = [(t + d, v if not down else zero, zero)]
         else:
