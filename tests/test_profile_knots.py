@@ -307,6 +307,68 @@ def test_blends_keep_a_small_programs_lines_from_rest_or_speed(start, end):
     assert profile.speeds[-1].tolist() == ([1.0, 1.0] if end == "at-speed" else [0.0, 0.0])
 
 
+def test_blend_knots_kept_going_exactly_fitting_and_unchanged():
+    speeds = np.array([[1.0, 2.0], [2.0, 2.0]])
+    # ending at speed: no last blend (widths 2, 1, 0), so 1.25 s holds the 1 s blend
+    times, knots, labels, ends = profiles._blend_knots(
+        speeds, np.array([4.0, 1.25]), 1.0, at_speed=False, keep_going=True
+    )
+    assert times == [0.0, 1.0, 2.0, 4.5, 5.0, 5.5, 6.25] and ends == [5.0, 6.25]
+    assert labels == [0, 0, 0, 0, 1, 1]
+    assert np.asarray(knots)[-1].tolist() == [2, 2]
+    # segments exactly as long as their blends (1.5 s each): no hold, no refusal
+    times, knots, labels, ends = profiles._blend_knots(
+        speeds, np.array([1.5, 1.5]), 1.0, at_speed=False, keep_going=False
+    )
+    assert times == [0.0, 1.0, 2.0, 2.5, 3.0, 4.0, 5.0] and labels == [0, 0, 0, 1, 1, 1]
+    # the same speeds twice: no blend between, only the label changes at the boundary
+    times, knots, labels, ends = profiles._blend_knots(
+        np.array([[1.0, 2.0], [1.0, 2.0]]), np.array([4.0, 3.0]), 1.0, at_speed=False,
+        keep_going=False,
+    )  # fmt: skip
+    assert times == [0.0, 1.0, 2.0, 5.0, 7.0, 8.0, 9.0] and labels == [0, 0, 0, 1, 1, 1]
+    assert np.asarray(knots)[3].tolist() == [1, 2]
+    three = np.array([[1.0, 2.0], [2.0, 2.0], [0.0, 1.0]])
+    assert profiles._blend_widths(three, 1.0, at_speed=False, keep_going=True) == [2, 1, 2, 0]
+
+
+def test_blends_planned_at_speed_2_and_past_a_near_parallel_corner():
+    """Straights at 2 m/s (the planner divides by the straights' speed); then a corner of
+    0.05 rad (|sin| < 0.1: the straight before it keeps its time), followed by one it steers:
+    the last straight is on its line in its middle, and the end on the planned end point
+    (5e-15 m: round-off, measured 1.0e-15)."""
+    fast = Program(
+        (Segment.straight(3.0, speed=2.0), Segment.spin(math.pi / 2, half_width=L, wheel_speed=2.0),
+         Segment.straight(2.0, speed=2.0), Segment.spin(-2.0, half_width=L, wheel_speed=2.0),
+         Segment.straight(2.0, speed=2.0)),
+        half_width=L,
+    )  # fmt: skip
+    near = Program(
+        (Segment.straight(2.0), Segment.spin(0.05, half_width=L), Segment.straight(1.5),
+         Segment.spin(math.pi / 2, half_width=L), Segment.straight(1.0)),
+        half_width=L,
+    )  # fmt: skip
+    for program, accel in ((fast, 16.0), (near, 80.0)):
+        profile = profile_program(program, transition="blend", max_accel=accel)
+        waypoints = program.waypoints()
+        end_pose = profile.pose(profile.duration)
+        assert math.dist(end_pose[:2], waypoints[-1, :2]) < 5e-15
+        for j in (2, 4):
+            if program is near and j == 2:
+                continue  # after the near-parallel corner: off its line by design (5e-8 m)
+            middle = profile.pose((profile.segment_ends[j - 1] + profile.segment_ends[j]) / 2)
+            heading = waypoints[j, 2]
+            normal = np.array([-math.sin(heading), math.cos(heading)])
+            assert abs((middle[:2] - waypoints[j, :2]) @ normal) < 5e-15
+
+
+def test_a_blend_from_speed_too_long_for_its_segment_is_refused():
+    with pytest.raises(ValueError, match=r"^segments\[1\] lasts 1 s, shorter than its blends "
+                       r"\(1.5 s at max_accel 1 m/s\^2\)"):  # fmt: skip
+        profiles._blend_knots(np.array([[1.0, 2.0], [2.0, 2.0]]), np.array([4.0, 1.0]), 1.0,
+                              at_speed=True, keep_going=False)  # fmt: skip
+
+
 def test_a_segment_shorter_than_its_blends_is_refused_with_what_to_change():
     with pytest.raises(ValueError, match=(
         r"^segments\[1\] lasts 1 s, shorter than its blends \(1.5 s at max_accel 1 m/s\^2\): "
