@@ -482,6 +482,11 @@ def test_schedule_samples_each_step_at_its_middle():
     mid = 3 * -3 / 64 + 3 * 0.25**2 / 12  # q u (u - w) + q dt^2 / 12, left wheel
     assert speeds[0, 0] == pytest.approx(1 + mid, abs=1e-15)
     assert speeds[0, 1] == pytest.approx(1 + 2 * mid, abs=1e-15)
+    # each step takes its own interval's bend: here the second interval has none
+    two = _hand([0, 0.5, 1.0], [[1, 1], [1, 1], [1, 1]], [0, 0], bends=[[3, 6], [0, 0]])
+    starts, speeds, _ = two.schedule(0.25)
+    assert starts.tolist() == [0, 2, 4] and speeds[1].tolist() == [1, 1]
+    assert speeds[0, 0] == pytest.approx(1 + mid, abs=1e-15)
     # shorter than half a step: no step, one empty piece at the first knot's speeds
     starts, speeds, segment = _hand([0, 0.12], [[1, 2], [3, 4]], [0]).schedule(0.25)
     assert starts.tolist() == [0, 0] and speeds.tolist() == [[1, 2]] and segment.tolist() == [0]
