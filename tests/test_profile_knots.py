@@ -487,9 +487,17 @@ def test_schedule_samples_each_step_at_its_middle():
     starts, speeds, _ = two.schedule(0.25)
     assert starts.tolist() == [0, 2, 4] and speeds[1].tolist() == [1, 1]
     assert speeds[0, 0] == pytest.approx(1 + mid, abs=1e-15)
+    # a midpoint on a knot takes the interval after it (0.375 s: the second step's)
+    knot = _hand([0, 0.375, 1.0], [[1, 1], [1, 1], [1, 1]], [0, 0], bends=[[3, 6], [0, 0]])
+    assert knot.schedule(0.25)[1][1:].tolist() == [[1, 1]]  # steps 2 to 4: no bend, one piece
+    # the last midpoint at the end (0.875 s, 3.5 steps rounded to 4): the last interval's bend
+    end = _hand([0, 0.875], [[1, 1], [1, 1]], [0], bends=[[-3, -6]])
+    assert end.schedule(0.25)[0].tolist()[-1] == 4
     # shorter than half a step: no step, one empty piece at the first knot's speeds
-    starts, speeds, segment = _hand([0, 0.12], [[1, 2], [3, 4]], [0]).schedule(0.25)
+    short = _hand([0, 0.06, 0.12], [[1, 2], [3, 4], [5, 6]], [0, 1])
+    starts, speeds, segment = short.schedule(0.25)
     assert starts.tolist() == [0, 0] and speeds.tolist() == [[1, 2]] and segment.tolist() == [0]
+    assert starts.dtype == np.int64
 
 
 # --- the pose of a piece -----------------------------------------------------------------------
