@@ -388,13 +388,17 @@ def test_a_segment_shorter_than_its_blends_is_refused_with_what_to_change():
         ({"profile": "scurve"}, r"^the scurve profile needs max_accel \(m/s\^2\)$"),
         ({"profile": "scurve", "max_accel": 1.0, "transition": "blend"},
          r"^the scurve profile has the stop transition only, got transition 'blend'$"),
-        ({"profile": "scurve", "max_accel": 1.0, "max_jerk": 0.0}, r"max_jerk"),
-        ({"profile": "scurve", "max_accel": -1.0}, r"max_accel"),
-        ({"max_accel": 0.0}, r"max_accel"),
-        ({"profile": "jerky"}, r"profile"),
-        ({"transition": "glide", "max_accel": 1.0}, r"transition"),
-        ({"start": "moving", "max_accel": 1.0}, r"start"),
-        ({"end": "moving", "max_accel": 1.0}, r"end"),
+        ({"profile": "scurve", "max_accel": 1.0, "max_jerk": 0.0},
+         r"^max_jerk must be a finite number > 0 m/s\^3, got 0.0$"),
+        ({"profile": "scurve", "max_accel": -1.0},
+         r"^max_accel must be a finite number > 0 m/s\^2, got -1.0$"),
+        ({"profile": "scurve", "max_accel": 0.0},
+         r"^max_accel must be a finite number > 0 m/s\^2, got 0.0$"),
+        ({"max_accel": 0.0}, r"^max_accel must be a finite number > 0 m/s\^2, got 0.0$"),
+        ({"profile": "jerky"}, r"^profile must be one of 'ramp', 'step', 'scurve', got 'jerky'$"),
+        ({"transition": "glide", "max_accel": 1.0}, r"^transition must be one of 'stop', 'blend'"),
+        ({"start": "moving", "max_accel": 1.0}, r"^start must be one of 'rest', 'at-speed'"),
+        ({"end": "moving", "max_accel": 1.0}, r"^end must be one of 'rest', 'at-speed'"),
     ],
 )  # fmt: skip
 def test_profile_program_refuses_bad_options_naming_them(options, message):
@@ -527,6 +531,9 @@ def test_the_pose_of_a_ratio_preserving_bent_piece_is_closed_form_in_tau():
     """A scale 0.5 -> 1.5 over 2 s with q = 0.25 /s^2 of the scale, along V = (1, 2): tau by
     Simpson's rule of the scale (exact), the pose by eqs. (5)-(7) in tau."""
     profile = _hand([0, 2], [0.5 * V, 1.5 * V], [0], bends=[0.25 * V], pose0=(1.0, -1.0, 0.3))
+    pivot = np.array([0.0, 2.0])  # about the left wheel: the right one carries the scale
+    about = _hand([0, 2], [0.5 * pivot, 1.5 * pivot], [0], bends=[0.25 * pivot],
+                  pose0=(1.0, -1.0, 0.3))  # fmt: skip
     for t in (0.7, 2.0):
 
         def scale(u):
@@ -534,6 +541,8 @@ def test_the_pose_of_a_ratio_preserving_bent_piece_is_closed_form_in_tau():
 
         tau = t / 6 * (scale(0) + 4 * scale(t / 2) + scale(t))
         expected = kinematics.pose_at((1.0, -1.0, 0.3), V[0], V[1], L, tau)
+        around = kinematics.pose_at((1.0, -1.0, 0.3), 0.0, 2.0, L, tau)
+        np.testing.assert_allclose(about.pose(t), around, rtol=0, atol=2e-15)
         np.testing.assert_allclose(
             profile.pose(t), expected, rtol=0, atol=2e-15
         )  # round-off (measured 2.2e-16)
@@ -575,6 +584,9 @@ def test_pose_keeps_the_shape_of_its_times():
         ((0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0.0, 0.0),
         ((1.0, 2.0), (2.0, 4.000001), None, 0.0, 0.0),  # not one ratio
         ((1.0, 2.0), (2.000001, 4.0), None, 0.0, 0.0),
+        ((1.0, 2.0 + 1e-10), (2.0, 4.0), None, 0.0, 0.0),  # off by more than 1e-12 of 4
+        ((1.0, 2.0 + 1e-12), (2.0, 4.0), (0.5, 1.0), 2.0 + 1e-12, 4.0),  # within it
+        ((0.0, 1.0), (0.0, 2.0), (0.0, 1.0), 1.0, 2.0),  # the right wheel alone sets the scale
     ],
 )
 def test_common_direction(a, b, direction, s_a, s_b):

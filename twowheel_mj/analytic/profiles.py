@@ -228,8 +228,9 @@ class CommandProfile:
         return np.array(out)
 
     def _knot_poses(self) -> np.ndarray:
+        """The pose at the start of each interval, shape (M - 1, 3)."""
         poses = [np.asarray(self.pose0, dtype=float)]
-        for i in range(len(self.times) - 1):
+        for i in range(len(self.times) - 2):  # (the pose after the last one is not needed)
             poses.append(self._advance(poses[-1], i, self.times[i + 1] - self.times[i]))
         return np.stack(poses)
 
@@ -260,9 +261,8 @@ def _common_direction(a: np.ndarray, b: np.ndarray):
     d = ref / scale
     k = int(np.argmax(np.abs(d)))
     s_a, s_b = a[k] / d[k], b[k] / d[k]
-    if np.allclose(a, s_a * d, rtol=0, atol=1e-12 * scale) and np.allclose(
-        b, s_b * d, rtol=0, atol=1e-12 * scale
-    ):
+    # b is s_b d by construction (d is b's direction, or b is zero): only a needs checking
+    if np.allclose(a, s_a * d, rtol=0, atol=1e-12 * scale):
         return d, float(s_a), float(s_b)
     return None, 0.0, 0.0
 
