@@ -417,6 +417,10 @@ def test_the_profile_keeps_the_programs_width_pose_and_options():
     assert (profile.half_width, profile.pose0) == (0.25, (1.0, 2.0, 0.5))
     assert (profile.transition, profile.max_accel, profile.max_jerk) == ("blend", 2.0, math.inf)
     assert profile.times.dtype == float and profile.segment.dtype == np.int64
+    # limits below 1 are limits too (only 0 and below are refused)
+    slow = profile_program(program, profile="scurve", max_accel=0.5, max_jerk=0.25)
+    assert (slow.max_accel, slow.max_jerk) == (0.5, 0.25)
+    assert profile_program(program, max_accel=0.5).max_accel == 0.5
 
 
 # --- the command between the knots -----------------------------------------------------------
