@@ -5,7 +5,6 @@ outputs (the output's lock, the parts folder, the output in the way at the end).
 
 from __future__ import annotations
 
-import fcntl
 import os
 
 import pytest
@@ -198,6 +197,7 @@ def test_parquet_keys_come_from_the_output_and_every_part(tmp_path):
 
 
 def test_an_output_locked_by_another_writer_is_refused_as_the_sweep_output(tmp_path):
+    fcntl = pytest.importorskip("fcntl", reason="the write lock is flock, POSIX only")
     out = tmp_path / "map.csv"
     handle = os.open(tmp_path / ".map.csv.lock", os.O_RDWR | os.O_CREAT)
     try:
