@@ -362,6 +362,26 @@ def test_blends_planned_at_speed_2_and_past_a_near_parallel_corner():
             assert abs((middle[:2] - waypoints[j, :2]) @ normal) < 5e-15
 
 
+def test_blends_planned_around_a_gentle_arc_end_on_the_end_point():
+    """Straights at 2 m/s joined by an arc (1.8, 2.2) m/s: blends of 0.5 s from and to rest,
+    0.05 s at the arc; the last straight on its line and the end on the planned end point
+    (5e-15 m: round-off, measured 9.9e-16)."""
+    program = Program(
+        (
+            Segment.straight(2.0, speed=2.0),
+            Segment(1.8, 2.2, 1.5),
+            Segment.straight(2.0, speed=2.0),
+        ),
+        half_width=L,
+    )
+    profile = profile_program(program, transition="blend", max_accel=4.0)
+    waypoints = program.waypoints()
+    assert math.dist(profile.pose(profile.duration)[:2], waypoints[-1, :2]) < 5e-15
+    middle = profile.pose((profile.segment_ends[1] + profile.segment_ends[2]) / 2)
+    heading = waypoints[2, 2]
+    assert abs((middle[:2] - waypoints[2, :2]) @ (-math.sin(heading), math.cos(heading))) < 5e-15
+
+
 def test_a_blend_from_speed_too_long_for_its_segment_is_refused():
     with pytest.raises(ValueError, match=r"^segments\[1\] lasts 1 s, shorter than its blends "
                        r"\(1.5 s at max_accel 1 m/s\^2\)"):  # fmt: skip
