@@ -382,6 +382,26 @@ def test_blends_planned_around_a_gentle_arc_end_on_the_end_point():
     assert abs((middle[:2] - waypoints[2, :2]) @ (-math.sin(heading), math.cos(heading))) < 5e-15
 
 
+@pytest.mark.parametrize("start", ["rest", "at-speed"])
+def test_blends_planned_around_a_short_straight_read_it_in_its_hold(start):
+    """A 0.3 s straight between spins at 8 m/s^2: blends of 0.25 s into and out of it leave a
+    hold of 0.05 s about its middle, where the planner must read its offset: it is on its line
+    there, as is the last straight, and the end on the end point (5e-15 m: measured 5.6e-16)."""
+    program = Program(
+        (Segment.straight(1.0), Segment.spin(math.pi / 2, half_width=L), Segment.straight(0.3),
+         Segment.spin(-2.0, half_width=L), Segment.straight(1.0)),
+        half_width=L,
+    )  # fmt: skip
+    profile = profile_program(program, transition="blend", start=start, max_accel=8.0)
+    waypoints = program.waypoints()
+    assert math.dist(profile.pose(profile.duration)[:2], waypoints[-1, :2]) < 5e-15
+    for j in (2, 4):
+        middle = profile.pose((profile.segment_ends[j - 1] + profile.segment_ends[j]) / 2)
+        heading = waypoints[j, 2]
+        normal = np.array([-math.sin(heading), math.cos(heading)])
+        assert abs((middle[:2] - waypoints[j, :2]) @ normal) < 5e-15
+
+
 def test_a_blend_from_speed_too_long_for_its_segment_is_refused():
     with pytest.raises(ValueError, match=r"^segments\[1\] lasts 1 s, shorter than its blends "
                        r"\(1.5 s at max_accel 1 m/s\^2\)"):  # fmt: skip
