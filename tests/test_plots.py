@@ -378,6 +378,6 @@ def test_every_kind_of_figure_is_print_ready(runs, bowtie_run, tmp_path):
     }
     # `plots.save` is the one writer of every figure (its DPI and SVG): one save checks it; the
     # texts and legends are each drawer's own (a 300 dpi PNG and an SVG cost 2-4 s a figure).
-    png = plots.save(figures["case"], tmp_path / "case.png")
+    png = plots.save(figures["p"], tmp_path / "p.png")  # the smallest of them (about 2 s)
     for name, figure in figures.items():
-        assert check_print_ready(figure, png if name == "case" else None) > 0, name
+        assert check_print_ready(figure, png if name == "p" else None) > 0, name
