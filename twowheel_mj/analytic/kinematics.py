@@ -180,6 +180,13 @@ def pose_at(
     time = _finite("t", t)
     speed = np.asarray(center_speed(v_left, v_right))
     rate = np.asarray(yaw_rate(v_left, v_right, half_width))
+    return _arc(pose, speed, rate, time)
+
+
+def _arc(pose: np.ndarray, speed, rate, time) -> np.ndarray:
+    """`pose_at` on checked inputs: ``pose`` (..., 3), V_P (m/s), omega (rad/s) and t (s) as
+    float arrays (or floats), with V_P and omega as `center_speed` and `yaw_rate` compute them.
+    For callers that have checked them once and ask many times (a profile's poses)."""
     x0, y0, theta0 = pose[..., 0], pose[..., 1], pose[..., 2]
     half_turn = 0.5 * rate * time
     chord = speed * time * np.sinc(half_turn / np.pi)  # np.sinc(u) = sin(pi u)/(pi u)

@@ -255,7 +255,11 @@ class CommandProfile:
                 k = int(np.argmax(np.abs(direction)))
                 bend = self.bends[i, k] / direction[k]  # q of the scale (1/s^2)
                 tau += bend * (dt**3 / 3.0 - width * dt * dt / 2.0)  # integral of q u (u - w)
-            return kinematics.pose_at(pose, direction[0], direction[1], self.half_width, tau)
+            # `kinematics.pose_at` of the direction's wheel speeds, its checks made once: the
+            # knots, speeds and half width are this profile's own, checked when it was made
+            v_left, v_right = float(direction[0]), float(direction[1])
+            return kinematics._arc(pose, 0.5 * (v_right + v_left),
+                                   (v_right - v_left) / (2.0 * self.half_width), tau)  # fmt: skip
         return _quadrature(pose, a, b, width, dt, self.half_width)
 
 
