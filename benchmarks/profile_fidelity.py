@@ -18,8 +18,8 @@ Then the paper's paths open loop (ramp with stop and blend transitions, the S-cu
 closure in % of the path length (target 0.1%), the worst segment end against its planned
 waypoint (target 2 cm; for blends against the blended command's own, its corners into spins
 being cut by design) and how close the command passes each waypoint. Then the S-curve beside
-the ramp on a 5 m straight at 1 and 5 m/s: how far P runs ahead of the wheels' odometry (the
-start creep) and how far the rims' acceleration strays from the command's (the servo's
+the ramp on a 5 s straight (5 m at 1 m/s, 25 m at 5 m/s): how far P runs ahead of the wheels'
+odometry (the start creep) and how far the rims' acceleration strays from the command's (the servo's
 transients: ramp up, and braking). Last, the wall time of `simulate` on the stadium with the
 ramp profile over the step profile (interleaved in this process, median of the repeats), beside
 the time spent building the profile and its staircase.
@@ -196,7 +196,7 @@ def plan_command(program: Program, vehicle: Vehicle, profile: str, transition: s
 
 
 def scurve_table(vehicle: Vehicle) -> None:
-    """Start creep and servo transients of a 5 m straight at 1 and 5 m/s: ramp vs S-curve."""
+    """Start creep and servo transients of a 5 s straight at 1 and 5 m/s: ramp vs S-curve."""
     print("| straight | profile | P ahead of the wheels' odometry: most / at the end (mm) | "
           "rim accel minus command's, ramp up: most (m/s^2) | the same, braking |")  # fmt: skip
     print("|---|---|---|---|---|")
@@ -278,7 +278,9 @@ def blend_figure(vehicle: Vehicle, path: str) -> None:
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
-    axes[0].set_title(f"bow-tie, blend: closure {1000 * physics_closure(physics, program):.1f} mm")
+    axes[0].set_title(
+        f"bow-tie, blend: closure {1000 * analysis.closure_error(physics, program):.1f} mm"
+    )
     axes[0].legend(loc="upper center", fontsize=8)
     corner = waypoints[1, :2]
     axes[1].set_xlim(corner[0] - 0.5, corner[0] + 0.15)
@@ -288,10 +290,6 @@ def blend_figure(vehicle: Vehicle, path: str) -> None:
     figure.savefig(path, dpi=100)
     plt.close(figure)
     print(f"wrote {path} (corners cut by {1000 * cuts.max():.1f} mm at most)")
-
-
-def physics_closure(trajectory, program: Program) -> float:
-    return analysis.closure_error(trajectory, program)
 
 
 def main() -> None:

@@ -3,7 +3,7 @@
 Run:  python benchmarks/sim_speed.py [--repeats 9]
 
 Times, interleaved in one process on the same compiled model (the paper vehicle) and the same
-stadium program (44.6 s simulated):
+stadium program (44.6 s planned; the ramp profile's run 48.6 s):
 
 - bare ``mj_step(model, data, nstep=N)``: the baseline of every ratio, a constant command (the
   stadium's turn) for as many steps as the run it is compared with;
@@ -56,10 +56,12 @@ def main() -> None:
     step_plan = plan_run(program, vehicle, profile="step")
     ramp_steps, step_steps = ramp_plan.total_steps, step_plan.total_steps
     turn = step_plan.commands[1]  # a turn: contacts and servos all busy
-    # The ramp run's servo commands, one row per physics step, as the runner sends them.
-    servo = SingleEngine(vehicle).servo_rows(ramp_plan.commands, ramp_plan.accels)
-    per_step = np.repeat(servo, np.diff(ramp_plan.starts), axis=0)[None]
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+    def per_step(plan):
+        """A plan's servo commands, one row per physics step, as the runner sends them."""
+        servo = SingleEngine(vehicle).servo_rows(plan.commands, plan.accels)
+        return np.repeat(servo, np.diff(plan.starts), axis=0)[None]
 
     def bare(steps: int):
         def run() -> None:
@@ -69,17 +71,21 @@ def main() -> None:
 
         return run
 
-    def bare_rollout() -> None:
-        data = settled_data(vehicle, program.pose0)
-        state = np.empty((1, mujoco.mj_stateSize(model, spec)))
-        mujoco.mj_getState(model, data, state[0], spec)
-        rollout.rollout(model, data, state, per_step,
-                        initial_warmstart=data.qacc_warmstart[None].copy())  # fmt: skip
+    def bare_rollout(commands: np.ndarray):
+        def run() -> None:
+            data = settled_data(vehicle, program.pose0)
+            state = np.empty((1, mujoco.mj_stateSize(model, spec)))
+            mujoco.mj_getState(model, data, state[0], spec)
+            rollout.rollout(model, data, state, commands,
+                            initial_warmstart=data.qacc_warmstart[None].copy())  # fmt: skip
+
+        return run
 
     runs = {
         "bare mj_step nstep (ramp's N)": bare(ramp_steps),
         "bare mj_step nstep (step's N)": bare(step_steps),
-        "bare rollout of the ramp commands": bare_rollout,
+        "bare rollout of the ramp commands": bare_rollout(per_step(ramp_plan)),
+        "bare rollout of the step commands": bare_rollout(per_step(step_plan)),
         "simulate, ramp": lambda: simulate(program, vehicle=vehicle),
         "simulate, step": lambda: simulate(program, vehicle=vehicle, profile="step"),
         "simulate, ramp, stepped (former)": lambda: run_plan(ramp_plan, vehicle, rolled=False),
@@ -107,7 +113,12 @@ def main() -> None:
     for name in runs:
         steps = (
             step_steps
-            if name in ("bare mj_step nstep (step's N)", "simulate, step")
+            if name
+            in (
+                "bare mj_step nstep (step's N)",
+                "simulate, step",
+                "bare rollout of the step commands",
+            )  # fmt: skip
             else (ramp_steps)
         )
         print(f"| {name} | {w[name]:.4f} | {c[name]:.4f} | {steps * dt / w[name]:.0f}x |")
@@ -120,8 +131,11 @@ def main() -> None:
         ("simulate ramp / simulate step", "simulate, ramp", "simulate, step", 1.05),
         ("bare rollout of the ramp commands / bare mj_step nstep",
          "bare rollout of the ramp commands", "bare mj_step nstep (ramp's N)", None),
+        # the same work in MuJoCo's C loop (run_all.py reads the first label)
         ("simulate ramp / bare rollout of its commands", "simulate, ramp",
          "bare rollout of the ramp commands", None),
+        ("simulate step / bare rollout of its commands", "simulate, step",
+         "bare rollout of the step commands", None),
         ("simulate ramp, stepped (former) / rolled", "simulate, ramp, stepped (former)",
          "simulate, ramp", None),
     ]  # fmt: skip

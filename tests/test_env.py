@@ -60,8 +60,10 @@ def test_a_thousand_random_steps_without_a_warning(env):
         for _ in range(1000):
             observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
             assert env.observation_space.contains(observation)
-            # the tracking term is at most 1; the effort and the terminal penalty subtract
-            assert np.isfinite(reward) and -101.01 <= reward <= 1
+            # the tracking term exp(...) lies in (0, 1]; the effort (at most 1, weighted) and the
+            # terminal penalty subtract: the reward lies in [-(penalty + effort weight), 1]
+            low = -(env.unwrapped.terminal_penalty + env.unwrapped.effort_weight)
+            assert np.isfinite(reward) and low <= reward <= 1
             if terminated or truncated:
                 ends += 1
                 observation, _ = env.reset()

@@ -134,58 +134,35 @@ def test_sweep_takes_a_vehicle_file(tmp_path, capfd):
 
 
 @pytest.mark.parametrize(
-    ("text", "status", "line"),
-    [
-        ("argument 2: Terminated: ", 143, "twowheel-mj: terminated"),
-        ("argument 2: KeyboardInterrupt: ", 130, "twowheel-mj: interrupted"),
-    ],
-)
-def test_a_signal_swallowed_by_a_ctypes_call_still_exits_with_its_code(
-    monkeypatch, capsys, text, status, line
-):
-    # SIGTERM whose handler raises while ctypes converts an argument (EGL's eglMakeCurrent
-    # during `drive --video`) came out as ctypes.ArgumentError: a traceback and exit 1, seen
-    # once in CI. Planted: without cli._swallowed_signal the error propagates (a traceback).
-    import argparse
-    import ctypes
-
-    from twowheel_mj import cli
-
-    def handler(args):
-        raise ctypes.ArgumentError(text)
-
-    parser = argparse.ArgumentParser()
-    parser.set_defaults(command="classify", handler=handler)
-    monkeypatch.setattr(cli, "build_parser", lambda: parser)
-    assert cli.main([]) == status
-    err = capsys.readouterr().err
-    assert err == line + "\n"
-
-
-@pytest.mark.parametrize(
     ("signum", "status", "line"),
     [(15, 143, "twowheel-mj: terminated"), (2, 130, "twowheel-mj: interrupted")],
 )
-def test_a_signal_swallowed_by_a_pybind11_call_still_exits_with_its_code(
-    monkeypatch, capsys, signum, status, line
+@pytest.mark.parametrize("wrapper", ["ctypes", "pybind11"])
+def test_a_signal_swallowed_by_a_c_call_still_exits_with_its_code(
+    monkeypatch, capsys, signum, status, line, wrapper
 ):
-    # SIGINT during a sweep's model compile (MjsGeom.friction's setter converting its list)
-    # came out as pybind11's "TypeError: incompatible function arguments": a traceback and
-    # exit 1 in a full-suite run. Here the handler raises the signal at itself and turns the
-    # exception the signal's handler raised into a TypeError, as pybind11 does. Planted:
-    # without the record of signals seen (`signals_seen`) the TypeError propagates.
+    # A signal whose handler raises while a C call converts its arguments comes out as that
+    # call's own error: ctypes.ArgumentError("argument 2: Terminated: ") from EGL's
+    # eglMakeCurrent during `drive --video` (once in CI), pybind11's "TypeError: incompatible
+    # function arguments" from MjsGeom.friction's setter in a sweep's compile (once in a
+    # full-suite run): a traceback and exit 1. Here the handler raises the signal at itself
+    # and turns the exception the signal's handler raised into that error. Planted: without
+    # the record of signals seen (`signals_seen`) the error propagates.
     import argparse
+    import ctypes
     import os
 
     from twowheel_mj import cli
+
+    swallowed = {"ctypes": ctypes.ArgumentError, "pybind11": TypeError}[wrapper]
 
     def handler(args):
         try:
             os.kill(os.getpid(), signum)
             for _ in range(10**6):  # the handler runs between bytecodes, within this loop
                 pass
-        except KeyboardInterrupt:
-            raise TypeError("(): incompatible function arguments") from None
+        except KeyboardInterrupt as error:
+            raise swallowed(f"argument 2: {type(error).__name__}: ") from None
         raise AssertionError("the signal was not delivered")
 
     parser = argparse.ArgumentParser()
@@ -193,3 +170,22 @@ def test_a_signal_swallowed_by_a_pybind11_call_still_exits_with_its_code(
     monkeypatch.setattr(cli, "build_parser", lambda: parser)
     assert cli.main([]) == status
     assert capsys.readouterr().err == line + "\n"
+
+
+def test_an_error_with_no_signal_is_not_taken_for_one():
+    # The record is cleared at each call: an ArgumentError with "Terminated" in its text but no
+    # signal behind it is a real error (a traceback), not an exit 143.
+    import argparse
+    import ctypes
+
+    from twowheel_mj import cli
+
+    def handler(args):
+        raise ctypes.ArgumentError("argument 2: Terminated: ")
+
+    parser = argparse.ArgumentParser()
+    parser.set_defaults(command="classify", handler=handler)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(cli, "build_parser", lambda: parser)
+        with pytest.raises(ctypes.ArgumentError):
+            cli.main([])

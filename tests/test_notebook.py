@@ -158,12 +158,12 @@ def test_the_headline_figure_is_measured_against_the_closed_forms(executed):
         assert c["held"] < c["left"], c
         assert c["held"] < c["naive"] and c["left"] > 0.97 * c["inner"], c
     # the onset does not depend on the curvature: at each friction the brackets of every radius
-    # agree to within one rung of the ladder, 0.06 of the naive limit in QUICK (measured: the
-    # same brackets at both radii)
+    # overlap or touch, as the notebook's conclusion says (measured: the same brackets at both
+    # radii, a spread of minus one rung; 1e-9 of the limit is round-off, not a rung of 0.06)
     for mu in {c["friction"] for c in cells}:
         same = [c for c in cells if c["friction"] == mu]
         spread = max(c["held"] for c in same) - min(c["left"] for c in same)
-        assert spread < 0.061 * same[0]["naive"], same
+        assert spread <= 1e-9 * same[0]["naive"], same
     # the figure draws exactly these brackets, one bar per (mu, R)
     drawn = sorted((round(low, 9), round(high, 9)) for (_, low), (_, high) in headline["bars"])
     measured = sorted((round(c["held"], 9), round(c["left"], 9)) for c in cells)

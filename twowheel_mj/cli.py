@@ -145,27 +145,20 @@ def _terminated(interrupt: BaseException) -> bool:
 
 
 def _swallowed_signal(error: BaseException) -> str | None:
-    """'terminated' or 'interrupted' when ``error`` is a signal's exception that a C call turned
-    into its own, else None. A signal whose handler raises while ctypes converts an argument
-    (the EGL renderer's ``eglMakeCurrent``) comes out as ``ctypes.ArgumentError("argument 2:
-    Terminated: ")``, with no context to follow; while pybind11 converts one (MuJoCo's model
-    editor, compiling a sweep's vehicle), as ``TypeError: incompatible function arguments``.
-    Any error after a signal was raised in this call (`signals_seen`) is that signal's."""
-    import ctypes
+    """'terminated' or 'interrupted' when ``error`` came after a signal's handler raised in this
+    call (`signals_seen`), else None: a C call that converts its arguments in Python may swallow
+    that exception and raise its own, as ctypes does (``ArgumentError("argument 2: Terminated:
+    ")`` from the EGL renderer's ``eglMakeCurrent``) and pybind11 does (``TypeError:
+    incompatible function arguments`` from MuJoCo's model editor, compiling a sweep's
+    vehicle)."""
     import signal
 
     from twowheel_mj.utils.outputs import signals_seen
 
-    if isinstance(error, ctypes.ArgumentError):
-        text = str(error)
-        if "Terminated" in text:
-            return "terminated"
-        if "KeyboardInterrupt" in text:
-            return "interrupted"
     seen = signals_seen()
-    if seen:
-        return "terminated" if signal.SIGTERM in seen else "interrupted"
-    return None
+    if not seen:
+        return None
+    return "terminated" if signal.SIGTERM in seen else "interrupted"
 
 
 def _fail(message: str, status: int) -> int:

@@ -57,10 +57,20 @@ def _scalar_or_array(value: np.ndarray) -> float | np.ndarray:
     return float(value) if value.ndim == 0 else value
 
 
+def _center_speed(vl, vr):
+    """V_P = (V_R + V_L) / 2 on checked floats or arrays (`center_speed`'s arithmetic)."""
+    return 0.5 * (vr + vl)
+
+
+def _yaw_rate(vl, vr, half_width):
+    """omega = (V_R - V_L) / (2 L) on checked floats or arrays (`yaw_rate`'s arithmetic)."""
+    return (vr - vl) / (2.0 * half_width)
+
+
 def center_speed(v_left: ArrayLike, v_right: ArrayLike) -> float | np.ndarray:
     """Speed of the reference point P, V_P = (V_R + V_L) / 2 (m/s), text after eq. (7)."""
     vl, vr = _finite("v_left", v_left), _finite("v_right", v_right)
-    return _scalar_or_array(0.5 * (vr + vl))
+    return _scalar_or_array(_center_speed(vl, vr))
 
 
 def yaw_rate(v_left: ArrayLike, v_right: ArrayLike, half_width: ArrayLike) -> float | np.ndarray:
@@ -72,7 +82,7 @@ def yaw_rate(v_left: ArrayLike, v_right: ArrayLike, half_width: ArrayLike) -> fl
       half_width: L, half the track width (m).
     """
     vl, vr = _finite("v_left", v_left), _finite("v_right", v_right)
-    return _scalar_or_array((vr - vl) / (2.0 * _half_width(half_width)))
+    return _scalar_or_array(_yaw_rate(vl, vr, _half_width(half_width)))
 
 
 def turning_radius(

@@ -258,8 +258,9 @@ class CommandProfile:
             # `kinematics.pose_at` of the direction's wheel speeds, its checks made once: the
             # knots, speeds and half width are this profile's own, checked when it was made
             v_left, v_right = float(direction[0]), float(direction[1])
-            return kinematics._arc(pose, 0.5 * (v_right + v_left),
-                                   (v_right - v_left) / (2.0 * self.half_width), tau)  # fmt: skip
+            speed = kinematics._center_speed(v_left, v_right)
+            rate = kinematics._yaw_rate(v_left, v_right, self.half_width)
+            return kinematics._arc(pose, speed, rate, tau)
         return _quadrature(pose, a, b, width, dt, self.half_width)
 
 

@@ -39,7 +39,7 @@ from twowheel_mj.physics.loop import Loop
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import check_record_every
 from twowheel_mj.physics.trajectory import Trajectory
-from twowheel_mj.physics.vehicle import Vehicle
+from twowheel_mj.physics.vehicle import Vehicle, yaw_of_floats
 from twowheel_mj.utils.inputs import choice, finite_number, integer
 from twowheel_mj.utils.inputs import pose as inputs_pose
 
@@ -313,7 +313,7 @@ class Stepper:
         x, y, w, qx, qy, qz, vx, vy, rate, *wheels, lift_left, lift_right = self._engine.sensordata[
             self._gather
         ].tolist()
-        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))  # `yaw_of`
+        yaw = yaw_of_floats(w, qx, qy, qz)
         # Continuous heading: the branch nearest the previous observation's (a period turns
         # less than pi, checked at construction).
         heading = yaw + 2.0 * math.pi * round((self._heading - yaw) / (2.0 * math.pi))

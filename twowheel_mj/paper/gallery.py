@@ -28,8 +28,6 @@ FRAME_AT = 0.6
 """Where in a video its gallery still is taken (fraction of its frames): past the middle, so
 the trails show most of the path."""
 
-VIDEO_SUFFIXES = (".mp4", ".gif")
-
 
 def captions_of(report: str) -> dict[str, str]:
     """Figure file name -> caption, from a ``report.md`` written by `twowheel_mj.paper.report`
@@ -96,6 +94,8 @@ def write_gallery(
       ValueError: ``results`` holds no ``report.md`` or no figure.
     """
     from PIL import Image
+
+    from twowheel_mj.render.video import VIDEO_SUFFIXES
 
     results, docs = Path(results), Path(docs)
     report = results / "report.md"

@@ -59,7 +59,6 @@ class SingleEngine:
         self.data = mujoco.MjData(self.model)
         self._faults = LiftCheck(vehicle, max_wheel_lift)
         self.motors = [vehicle.index.left_motor, vehicle.index.right_motor]
-        self._motors = self.motors
         # The motors' controls as a view when they sit side by side (a slice is written in a
         # third of the time of an index list), else a write-through of the index list.
         left = self.motors[0]
@@ -188,7 +187,8 @@ class SingleEngine:
 
     def fine(self, row: np.ndarray) -> bool:
         """True when no warning was counted and ``row`` is upright, both wheels down (cheap)."""
-        # count_nonzero, not any(): a tenth of the cost on 8 numbers, once per control period
+        # count_nonzero, not any(): several times cheaper on MuJoCo's few warning counters, and
+        # this runs once per control period
         return not np.count_nonzero(self._warnings) and self._faults.fine(row)
 
     def check(
@@ -240,7 +240,7 @@ class BatchEngine:
         coulomb = np.array([v.params.slide_model == "coulomb" for v in vehicles])
         if coulomb.any():  # each simulation switches its own wheels' contact: its own model
             # A model given for several simulations is copied for each after the first (a copy
-            # is 8 ms: the scene's 5 MB of textures); the wheels' contact is reset at `settle`.
+            # carries the scene's 5 MB of textures); the wheels' contact is reset at `settle`.
             seen: set[int] = set()
             models = [copy.copy(m) if id(m) in seen else seen.add(id(m)) or m for m in models]
             self.slide = SlideFriction(first, models, enabled=coulomb)

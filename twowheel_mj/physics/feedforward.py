@@ -55,9 +55,7 @@ class ServoFeedforward:
             return np.array(self.one(float(ctrl[0]), float(ctrl[1]), accel))
         ctrl = np.asarray(ctrl, dtype=float)
         accels = None if accel is None else np.asarray(accel, dtype=float).reshape(-1, 2)
-        rows = [self.one(float(c[0]), float(c[1]), None if accels is None else accels[i])
-                for i, c in enumerate(ctrl.reshape(-1, 2))]  # fmt: skip
-        return np.array(rows).reshape(ctrl.shape)
+        return self.rows(ctrl.reshape(-1, 2), accels).reshape(ctrl.shape)
 
     def rows(self, ctrl: np.ndarray, accel: np.ndarray | None) -> np.ndarray:
         """`one` of every row of ``ctrl`` (K, 2) (rad/s) at ``accel`` (K, 2) (rad/s^2, or

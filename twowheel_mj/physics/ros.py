@@ -74,10 +74,10 @@ def wheel_fields(
         if taken in given:
             raise ValueError(f"{taken} comes from the ROS parameters; do not give it too")
     ratio = multipliers[1] / multipliers[2]
-    if not 1 / 3 <= ratio <= 3:  # each built radius over the mean must stay in [0.5, 2]
+    if not 1 / 3 <= ratio <= 3:  # each radius over the mean, 2 r / (1 + r), stays in [0.5, 1.5]
         raise ValueError(
             "left_wheel_radius_multiplier / right_wheel_radius_multiplier must be in [1/3, 3] "
-            f"(each wheel's radius within 0.5-2x of their mean), got {multipliers[1]:g} / "
+            f"(each wheel's radius 0.5-1.5x their mean), got {multipliers[1]:g} / "
             f"{multipliers[2]:g} = {ratio:.4g}"
         )
     mean = 0.5 * (multipliers[1] + multipliers[2])

@@ -315,11 +315,7 @@ class SlideFriction:
         same switches, state and events as the array path."""
         if not self.enabled[0]:
             return np.zeros(0, dtype=np.int64)
-        n0, a0, b0, n1, a1, b1 = sensordata[0, self._cone_rows].tolist()
-        share = (1 - ON_CONE) * float(self.mu[0, 0])
-        c0, c1 = share * n0, share * n1
-        cone = (a0 * a0 + b0 * b0 >= c0 * c0, a1 * a1 + b1 * b1 >= c1 * c1)
-        air = (n0 <= 0.0, n1 <= 0.0)
+        cone, air = self._contacts_one(sensordata[0])
         sliding = (bool(self.sliding[0, 0]), bool(self.sliding[0, 1]))
         busy = (cone[0] or air[0] or sliding[0], cone[1] or air[1] or sliding[1])
         if not (busy[0] or busy[1]):
@@ -362,11 +358,17 @@ class SlideFriction:
             return False
         if self.sliding[0, 0] or self.sliding[0, 1]:
             return True
+        (cone_left, cone_right), (air_left, air_right) = self._contacts_one(row)
+        return cone_left or cone_right or air_left or air_right
+
+    def _contacts_one(self, row: np.ndarray) -> tuple[tuple[bool, bool], tuple[bool, bool]]:
+        """Each wheel of simulation 0 on its friction cone, and off the floor, read from its
+        sensors ``row`` (nsensordata,) in plain floats: `update`'s ``on_cone`` and
+        ``airborne`` (``((1 - ON_CONE) mu N) ** 2`` is ``c * c``)."""
         n0, a0, b0, n1, a1, b1 = row[self._cone_rows].tolist()
         share = (1 - ON_CONE) * float(self.mu[0, 0])
-        c0, c1 = share * n0, share * n1  # as `update`'s ((1 - ON_CONE) mu N) ** 2
-        return bool(a0 * a0 + b0 * b0 >= c0 * c0 or n0 <= 0.0
-                    or a1 * a1 + b1 * b1 >= c1 * c1 or n1 <= 0.0)  # fmt: skip
+        c0, c1 = share * n0, share * n1
+        return (a0 * a0 + b0 * b0 >= c0 * c0, a1 * a1 + b1 * b1 >= c1 * c1), (n0 <= 0.0, n1 <= 0.0)
 
     def forces(self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray) -> np.ndarray:
         """``xfrc_applied`` rows of the two wheel bodies: Coulomb friction on each sliding wheel

@@ -8,13 +8,12 @@ asks a `Controller` after every physics step.
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Protocol
 
 import numpy as np
 
 from twowheel_mj.physics.faults import SimulationError
-from twowheel_mj.physics.vehicle import Vehicle
+from twowheel_mj.physics.vehicle import Vehicle, yaw_of_floats
 
 __all__ = [
     "CommandSource",
@@ -144,9 +143,7 @@ class ControllerSource:
 
     def _reading(self, sensordata: np.ndarray):
         x, y, w, qx, qy, qz, left, right = sensordata[self._reading_index].tolist()
-        # `yaw_of` in plain floats (the same operations: bit for bit), once per physics step
-        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        return (x, y, yaw), (left, right)
+        return (x, y, yaw_of_floats(w, qx, qy, qz)), (left, right)
 
     def start(self, sensordata: np.ndarray) -> None:
         """Show the controller the settled state (time 0)."""

@@ -32,6 +32,7 @@ __all__ = [
     "read_geometry",
     "upright_of",
     "yaw_of",
+    "yaw_of_floats",
 ]
 
 
@@ -163,6 +164,13 @@ def yaw_of(quat: np.ndarray) -> np.ndarray:
     """Heading (rad, in (-pi, pi]) of unit quaternions (w, x, y, z), shape (..., 4) -> (...)."""
     w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
     return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def yaw_of_floats(w: float, x: float, y: float, z: float) -> float:
+    """`yaw_of` of one quaternion given as Python floats (rad): the same operations, the same
+    number bit for bit (``math.atan2`` and numpy's agree here), for the readings taken once per
+    physics step or control period, where numpy's per-call cost would dominate."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def upright_of(quat: np.ndarray) -> np.ndarray:

@@ -72,7 +72,10 @@ CHASE_AZIMUTH = 60.0
 it follows the vehicle's position, not its heading, so the floor does not spin in self-spins."""
 
 _GHOST_PARTS = 4  # chassis plate, two wheels, caster
-_DYNAMIC_SLOTS = 4 + _GHOST_PARTS  # rewritten every frame: caster, a piece per trail, ghost
+_TRAIL_SLOTS = 3
+"""Scene slots of the trails' moving pieces (P, left wheel, right wheel), one each."""
+
+_DYNAMIC_SLOTS = 1 + _TRAIL_SLOTS + _GHOST_PARTS  # rewritten every frame: caster, trails, ghost
 _ZERO3 = np.zeros(3)
 _EYE9 = np.eye(3).ravel()
 _CASTER_RGBA = np.float32([0.75, 0.75, 0.75, 1.0])
@@ -369,7 +372,7 @@ class VideoRenderer:
             _CASTER_RGBA,
         )
         t_now = float(self.trajectory.t[i]) + 1e-9
-        for k in range(3):  # the piece each trail is drawing now
+        for k in range(_TRAIL_SLOTS):  # the piece each trail is drawing now
             slot = base + 1 + k
             trail = self._trails[k] if k < len(self._trails) else Lines.concat([])
             j = int(np.searchsorted(trail.t_end, t_now, side="right"))
@@ -379,7 +382,7 @@ class VideoRenderer:
                 self._line(slot, trail.start[j], end, trail.rgba[j], trail.width[j])
             else:
                 self._line(slot, _ZERO3, _ZERO3, _INVISIBLE, 1.0)
-        self._draw_ghost(base + 4, i)
+        self._draw_ghost(base + 1 + _TRAIL_SLOTS, i)
         shown = int(np.searchsorted(self._lines.t_end, t_now, side="right"))
         scene.ngeom = base + _DYNAMIC_SLOTS + self._n_static + shown
         return renderer.render()

@@ -131,9 +131,7 @@ def _case_values(case: Case) -> dict[str, Any]:
 
 def _row(run: RunResult) -> dict[str, Any]:
     case = run.case
-    row = _case_values(case)
-    for name, value in case.axes:  # axes not in the fixed columns (e.g. impratio)
-        row.setdefault(name, value)
+    row = _expected(case)
     metrics = dict.fromkeys(slip.METRIC_COLUMNS, math.nan)
     trajectory = run.trajectory
     planned_end = case.program().waypoints()[-1]
@@ -355,7 +353,8 @@ def run_sweep(
 
 
 def _expected(case: Case) -> dict[str, Any]:
-    """The parameter cells of a case's row (what a stored row of its key must hold)."""
+    """The parameter cells of a case's row (what a stored row of its key must hold): the fixed
+    columns, then the axes not among them (e.g. impratio)."""
     row = _case_values(case)
     for name, value in case.axes:
         row.setdefault(name, value)
