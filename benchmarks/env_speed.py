@@ -8,7 +8,11 @@ one process, min over the repeats of the time per control period:
 - core: the stepping core's own loop (`twowheel_mj.physics.loop.run`) driving a `Schedule` whose
   command changes every period, recording every period: what `simulate` pays for the same
   commands (settling excluded);
-- bare mj_step: ``mj_step(model, data, nstep=10)`` alone, no servo model, recording or checks;
+- bare mj_step: ``mj_step(model, data, nstep=10)`` alone on a settled ``MjData``, driven by the
+  same commands as the stepper (each written into ``data.ctrl`` before its period), no servo
+  feedforward, recording or checks: the same physics, so the ratios measure only our Python.
+  The former baseline (an unsettled ``MjData`` at rest, whose contacts cost the solver less:
+  about 0.8x the driven one's time) is printed below it for comparison;
 - stepper: `twowheel_mj.control.stepper.Stepper.step` (commands checked, sample and fault check
   every period, an `Observation` built);
 - env: `twowheel_mj.control.env.TrackEnv.step` (the above plus the reference, observation vector,
@@ -37,6 +41,7 @@ from twowheel_mj.control.stepper import Stepper
 from twowheel_mj.physics.engines import SingleEngine
 from twowheel_mj.physics.loop import run
 from twowheel_mj.physics.params import VehicleParams
+from twowheel_mj.physics.sim import settled_data
 from twowheel_mj.physics.sources import Schedule
 from twowheel_mj.physics.vehicle import Vehicle
 
@@ -68,6 +73,20 @@ def main() -> None:
         return time.process_time() - start
 
     def bare() -> None:
+        # The same physics as the stepper's: settled, then the same commands (as plain servo
+        # targets), one write of each wheel's ctrl and one mj_step(nstep) per period.
+        data = settled_data(vehicle, (0.0, 0.0, 0.0))
+        ctrl, left, right = data.ctrl, vehicle.index.left_motor, vehicle.index.right_motor
+        rows = (speeds / radius).tolist()
+        start = time.process_time()
+        for a, b in rows:
+            ctrl[left] = a
+            ctrl[right] = b
+            mujoco.mj_step(vehicle.model, data, nstep=STEPS_PER_PERIOD)
+        return time.process_time() - start
+
+    def bare_at_rest() -> None:
+        # The former baseline: an unsettled MjData at rest (zero commands), cheaper physics.
         data = mujoco.MjData(vehicle.model)
         start = time.process_time()
         for _ in range(n):
@@ -105,6 +124,7 @@ def main() -> None:
     runners: dict = {
         "core (run, 20 ms commands)": core,
         "bare mj_step(nstep=10)": bare,
+        "bare mj_step(nstep=10), at rest (former baseline)": bare_at_rest,
         "Stepper.step": stepper,
         "TrackEnv.step": env_run(False),
         "gymnasium.make(...).step": env_run(True),

@@ -406,7 +406,7 @@ class TrackEnv(gymnasium.Env):
             speeds = tuple(float(v) for v in self._ref_speeds[start])
         self._stepper.reset((x0, y0, theta0), speeds=speeds)
         self._period = start
-        observation, error, heading = self._observe(self._stepper.observation())
+        observation, error, heading = self._observe(self._stepper._state_now())
         info = dict.fromkeys(INFO_KEYS, 0.0)
         info.update(position_error=error, heading_error=heading, time=start * self.control_period,
                     fault=None, friction=friction)  # fmt: skip
@@ -418,6 +418,8 @@ class TrackEnv(gymnasium.Env):
                 raise ValueError(f"action must have shape (2,), got {np.shape(action)}")
             # lists, tuples, integer arrays: each entry a real number (no str, bool, None)
             action = [finite_number(f"action[{i}]", v) for i, v in enumerate(action)]
+        if type(action) is np.ndarray:
+            action = action.tolist()  # one read of the array: its numbers as Python scalars
         a, b = float(action[0]), float(action[1])
         if not (math.isfinite(a) and math.isfinite(b)):
             raise ValueError(f"action must be finite, got {[a, b]}")
@@ -446,9 +448,9 @@ class TrackEnv(gymnasium.Env):
         v_max = self._v_max  # a twist in the box is in the servo range; guard the last ulp
         v_left = max(-v_max, min(v_max, v_left))
         v_right = max(-v_max, min(v_max, v_right))
-        obs = self._stepper.step(v_left, v_right)
+        state = self._stepper._step(v_left, v_right, None, None)  # the observation's floats
         self._period = period + 1
-        observation, error, heading = self._observe(obs)
+        observation, error, heading = self._observe(state)
         effort = 0.5 * ((v_left / v_max) ** 2 + (v_right / v_max) ** 2)
         fault = self._stepper.fault
         terminated = fault is not None or (self.max_error is not None and error > self.max_error)
@@ -472,16 +474,17 @@ class TrackEnv(gymnasium.Env):
         }
         return observation, tracking + effort_term + terminal, terminated, truncated, info
 
-    def _observe(self, obs) -> tuple[np.ndarray, float, float]:
-        """The observation vector, the position error (m) and the heading error (rad)."""
+    def _observe(self, state: list[float]) -> tuple[np.ndarray, float, float]:
+        """The observation vector, the position error (m) and the heading error (rad), from the
+        stepper's observation as floats (`Stepper` ``_state``: pose, twist, wheel angles,
+        wheel speeds, ...; no arrays made)."""
         k = min(self._period, self.n_periods)
-        x, y, theta = obs.pose.tolist()
+        x, y, theta, v, omega = state[0], state[1], state[2], state[3], state[4]
         rx, ry, rtheta = self._ref_rows[k]
         c, s = math.cos(theta), math.sin(theta)
         dx, dy = rx - x, ry - y
         r = self._stepper.wheel_radius
-        v, omega = obs.twist.tolist()
-        w_left, w_right = obs.wheel_speed.tolist()
+        w_left, w_right = state[7] * r, state[8] * r
         v_ref, omega_ref = self._ref_twist_rows[k]
         heading = _wrap(rtheta - theta)
         observation = np.array(
@@ -489,7 +492,7 @@ class TrackEnv(gymnasium.Env):
                 c * dx + s * dy,
                 -s * dx + c * dy,
                 heading,
-                v, omega, v_ref, omega_ref, w_left * r, w_right * r,
+                v, omega, v_ref, omega_ref, w_left, w_right,
                 self._time_left[k],
             ],
             dtype=np.float32,

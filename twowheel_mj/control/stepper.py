@@ -27,6 +27,7 @@ Example::
 from __future__ import annotations
 
 import math
+import operator
 from typing import NamedTuple
 
 import numpy as np
@@ -44,6 +45,8 @@ from twowheel_mj.utils.inputs import choice, finite_number, integer
 from twowheel_mj.utils.inputs import pose as inputs_pose
 
 __all__ = ["Observation", "Stepper"]
+
+_TWO_PI = 2.0 * math.pi
 
 
 class Observation(NamedTuple):
@@ -69,6 +72,11 @@ class Observation(NamedTuple):
     normal_force: np.ndarray
     lift: np.ndarray
     command: np.ndarray
+
+
+# The tuple's own constructor, as the NamedTuple's ``__new__`` calls it (without that Python
+# frame: an observation is made every control period).
+_new_observation = tuple.__new__
 
 
 class Stepper:
@@ -139,18 +147,19 @@ class Stepper:
         self.record = record
         self.hold = choice("hold", hold, ("step", "ramp"))
         s = vehicle.sensor_slices()
-        # One gather per observation (sensordata indices): x y, quaternion w x y z, linear
-        # velocity x y, yaw rate, wheel angles, wheel speeds, normal forces L R caster, wheel
-        # centre heights L R.
-        self._gather = np.array(
-            [s["axle_pos"].start, s["axle_pos"].start + 1, *range(s["axle_quat"].start,
-             s["axle_quat"].stop), s["axle_linvel"].start, s["axle_linvel"].start + 1,
-             s["axle_angvel"].start + 2, s["left_wheel_angle"].start,
-             s["right_wheel_angle"].start, s["left_wheel_speed"].start,
-             s["right_wheel_speed"].start, s["left_wheel_touch"].start,
-             s["right_wheel_touch"].start, s["caster_touch"].start,
-             s["left_wheel_pos"].start + 2, s["right_wheel_pos"].start + 2]
+        # What an observation reads of the sensors (``sensordata.tolist()``, read once per
+        # period): x y, quaternion w x y z, linear velocity x y, yaw rate, wheel angles, wheel
+        # speeds, normal forces L R caster, wheel centre heights L R.
+        self._pick = operator.itemgetter(
+            s["axle_pos"].start, s["axle_pos"].start + 1, *range(s["axle_quat"].start,
+            s["axle_quat"].stop), s["axle_linvel"].start, s["axle_linvel"].start + 1,
+            s["axle_angvel"].start + 2, s["left_wheel_angle"].start,
+            s["right_wheel_angle"].start, s["left_wheel_speed"].start,
+            s["right_wheel_speed"].start, s["left_wheel_touch"].start,
+            s["right_wheel_touch"].start, s["caster_touch"].start,
+            s["left_wheel_pos"].start + 2, s["right_wheel_pos"].start + 2,
         )  # fmt: skip
+        self._rest = (0.0, 0.0)  # the wheel centres' rest heights (m), set at the reset
         self._engine: SingleEngine | None = None
         self._loop: Loop | None = None
         self.fault: SimulationError | None = None
@@ -184,6 +193,7 @@ class Stepper:
         if v_left or v_right:
             engine.set_motion(v_left, v_right)
         self._engine = engine
+        self._rest = engine._faults.rest_floats
         # The first command is the first step's: the motion set here is the state, not a command.
         self._loop = Loop(engine, record_every=self.record_every)
         self._command = (v_left, v_right)
@@ -225,6 +235,10 @@ class Stepper:
           ValueError: a command that is not a finite number or beyond the servo range (named),
             an ``until`` not ahead of the current step, stepping before `reset` or after a fault.
         """
+        return self._observation(self._step(v_left, v_right, segment, until))
+
+    def _step(self, v_left, v_right, segment, until) -> list[float]:
+        """`step`'s period; the observation as `_state`'s floats (what `TrackEnv` reads)."""
         loop = self._loop
         if loop is None or self.fault is not None:
             loop = self._ready()  # raises
@@ -236,15 +250,16 @@ class Stepper:
             v_left, v_right = self._checked_speeds(v_left, v_right, "wheel speed command")
         if segment is not None:
             self._segment = integer("segment", segment, minimum=0)
-        n = self.control_steps - loop.step % self.control_steps  # to the clock's next tick
+        steps = self.control_steps
+        n = steps - loop.step % steps  # to the clock's next tick
         if until is not None:
             n = min(n, self._steps_until(until))
         previous, self._command = self._command, (v_left, v_right)
+        values = None
         try:
-            if self.hold == "step":
+            if self.hold == "step":  # a setpoint jump: one stepping call in C, one read after it
                 r = self.wheel_radius
-                loop.send((v_left / r, v_right / r), None, self._segment)
-                loop.advance(n)
+                values = loop.hold((v_left / r, v_right / r), self._segment, n)
             else:  # a straight line from the last setpoint to this one over the period
                 start = np.array(previous) / self.wheel_radius
                 change = np.array((v_left, v_right)) / self.wheel_radius - start
@@ -252,14 +267,16 @@ class Stepper:
                 for i in range(1, n + 1):
                     loop.send(start + change * (i / n), accel, self._segment)
                     loop.advance(1)
-            if loop.step % self.record_every:
-                loop.sample()  # a period end is always a sample
-            loop.check()
+                if loop.step % self.record_every:
+                    loop.sample()  # a period end is always a sample
+                loop.check()
         except SimulationError as error:
             self.fault = error
         if not self.record:
             loop.forget()
-        return self.observation()
+        if values is None:
+            values = self._engine.sensordata.tolist()
+        return self._state(values)
 
     def step_twist(
         self, v: float, omega: float, *, segment: int | None = None, until: float | None = None
@@ -309,30 +326,57 @@ class Stepper:
 
     def observation(self) -> Observation:
         """The state now (see `Observation`)."""
-        loop = self._require_reset()
-        x, y, w, qx, qy, qz, vx, vy, rate, *wheels, lift_left, lift_right = self._engine.sensordata[
-            self._gather
-        ].tolist()
+        return self._observation(self._state_now())
+
+    def _state_now(self) -> list[float]:
+        """`_state` of the sensors now."""
+        self._require_reset()
+        return self._state(self._engine.sensordata.tolist())
+
+    def _state(self, values: list[float]) -> list[float]:
+        """The observation's 16 numbers, in its fields' order, from the sensors ``values``
+        (``sensordata.tolist()``): plain floats, the heading followed from the last one."""
+        (
+            x,
+            y,
+            w,
+            qx,
+            qy,
+            qz,
+            vx,
+            vy,
+            rate,
+            angle_left,
+            angle_right,
+            spin_left,
+            spin_right,
+            normal_left,
+            normal_right,
+            normal_caster,
+            height_left,
+            height_right,
+        ) = self._pick(values)
         yaw = yaw_of_floats(w, qx, qy, qz)
         # Continuous heading: the branch nearest the previous observation's (a period turns
         # less than pi, checked at construction).
-        heading = yaw + 2.0 * math.pi * round((self._heading - yaw) / (2.0 * math.pi))
+        heading = yaw + _TWO_PI * round((self._heading - yaw) / _TWO_PI)
         self._heading = heading
         speed = vx * math.cos(heading) + vy * math.sin(heading)
-        rest_left, rest_right = self._engine._faults.rest_floats
-        # One array for the whole observation; each field is a view of its own part of it.
-        out = np.array([x, y, heading, speed, rate, *wheels, lift_left - rest_left,
-                        lift_right - rest_right, *self._command])  # fmt: skip
-        return Observation(
-            max(loop.step - 1, 0) * loop.dt,  # `time`
-            out[0:3],
-            out[3:5],
-            out[5:7],
-            out[7:9],
-            out[9:12],
-            out[12:14],
-            out[14:16],
-        )
+        rest_left, rest_right = self._rest
+        command_left, command_right = self._command
+        return [x, y, heading, speed, rate, angle_left, angle_right, spin_left, spin_right,
+                normal_left, normal_right, normal_caster, height_left - rest_left,
+                height_right - rest_right, command_left, command_right]  # fmt: skip
+
+    def _observation(self, state: list[float]) -> Observation:
+        """`_state`'s numbers as an `Observation`: one array, each field a view of its part."""
+        loop = self._loop
+        out = np.array(state)
+        return _new_observation(
+            Observation,
+            (max(loop.step - 1, 0) * loop.dt, out[0:3], out[3:5], out[5:7], out[7:9], out[9:12],
+             out[12:14], out[14:16]),
+        )  # fmt: skip
 
     def trajectory(self) -> Trajectory:
         """Everything recorded since the reset, with ``reference`` = the kinematics of the

@@ -65,8 +65,12 @@ class SingleEngine:
         self._ctrl = (self.data.ctrl[left : left + 2] if self.motors == [left, left + 1]
                       else _Indexed(self.data.ctrl, self.motors))  # fmt: skip
         self._servo = ServoFeedforward(vehicle, enabled=vehicle.params.servo_feedforward)
+        self._data_ctrl = self.data.ctrl  # MuJoCo's array (data.ctrl makes a view per read)
         self.sensordata = self.data.sensordata
         self._warnings = self.data.warning.number  # a live view of MuJoCo's counters
+        # The same counters as a memoryview, and none counted: `fine` compares the two.
+        self._warning_view = memoryview(self._warnings)
+        self._no_warning = memoryview(np.zeros_like(self._warnings))
         self.active = True
         self.steps_run = 0
         self.slide = None
@@ -118,8 +122,11 @@ class SingleEngine:
         """Command wheel speeds ``ctrl`` (left, right) (rad/s), changing at ``accel``
         (rad/s^2, or None), through the servo model."""
         servo = self._servo
-        if servo.enabled:  # plain floats: a stepper sets a command every period
-            self._ctrl[:] = servo.one(float(ctrl[0]), float(ctrl[1]), accel)
+        if servo.enabled:  # plain floats, each written in place: a stepper sends one a period
+            left, right = servo.one(float(ctrl[0]), float(ctrl[1]), accel)
+            array, (i, j) = self._data_ctrl, self.motors
+            array[i] = left
+            array[j] = right
         else:
             self._ctrl[:] = ctrl
 
@@ -187,9 +194,9 @@ class SingleEngine:
 
     def fine(self, row: np.ndarray) -> bool:
         """True when no warning was counted and ``row`` is upright, both wheels down (cheap)."""
-        # count_nonzero, not any(): several times cheaper on MuJoCo's few warning counters, and
-        # this runs once per control period
-        return not np.count_nonzero(self._warnings) and self._faults.fine(row)
+        # Two memoryviews compared, no numpy call: a tenth of count_nonzero's time on MuJoCo's
+        # few warning counters, and this runs once per control period
+        return self._warning_view == self._no_warning and self._faults.fine(row)
 
     def check(
         self, rows: np.ndarray, times: np.ndarray, segments: np.ndarray, ctrl: np.ndarray
@@ -205,6 +212,22 @@ class SingleEngine:
         if fault is not None:
             i, message = fault
             raise SimulationError(message, time=float(times[i]), segment=int(segments[i]))
+
+    def step_and_read(self, nstep: int) -> list[float]:
+        """`step`, then the sensors as Python floats (``sensordata.tolist()``), which the slide
+        check after a call in C reads too: MuJoCo's array read once per call (a stepper's
+        control period, whose observation and fault check read the same list)."""
+        slide = self.slide
+        if slide is None or slide.sliding[0, 0] or slide.sliding[0, 1]:
+            self.step(nstep)
+            return self.sensordata.tolist()
+        mujoco.mj_step(self.model, self.data, nstep=nstep)  # `step` while every wheel grips
+        self.steps_run += nstep
+        values = self.sensordata.tolist()
+        if slide.judges(values):
+            data = self.data
+            slide.update(self.steps_run, data.qpos[None], data.qvel[None], self.sensordata[None])
+        return values
 
 
 class BatchEngine:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import operator
 
 import mujoco
 import numpy as np
@@ -85,7 +86,7 @@ class LiftCheck:
         self.yaw_rate = slices["axle_angvel"].start + 2
         self.lift_index = [slices["left_wheel_pos"].start + 2, slices["right_wheel_pos"].start + 2]
         q = self.quat.start
-        self._fine_index = np.array([q + 1, q + 2, *self.lift_index])  # `fine`'s rows
+        self._fine_values = operator.itemgetter(q + 1, q + 2, *self.lift_index)  # `fine`'s
         self.max_wheel_lift = max_wheel_lift
         self.soft = vehicle.params.slide_model == "soft"
         self.rest_height = None  # set by the engine once settled
@@ -110,9 +111,10 @@ class LiftCheck:
         # The same two heights as floats, for the checks made once per control period.
         self.rest_floats = None if value is None else (float(value[0]), float(value[1]))
 
-    def fine(self, row: np.ndarray) -> bool:
-        """True when one sensordata row is upright with both wheels down (plain floats)."""
-        qx, qy, left, right = row[self._fine_index].tolist()  # one gather, then floats
+    def fine(self, row: np.ndarray | list[float]) -> bool:
+        """True when one sensordata row, an array or its ``tolist()``, is upright with both
+        wheels down (plain floats: a stepper reads its row once per period, as a list)."""
+        qx, qy, left, right = self._fine_values(row if type(row) is list else row.tolist())
         if not 1.0 - 2.0 * (qx * qx + qy * qy) >= MIN_UPRIGHT:
             return False
         if self.max_wheel_lift is None:

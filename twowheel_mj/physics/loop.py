@@ -137,6 +137,40 @@ class Loop:
                 self.sample()
         return sampled
 
+    def hold(self, ctrl: tuple[float, float], segment: int, nstep: int) -> list[float]:
+        """`send` ``ctrl`` (left, right) (rad/s, floats; no rate), `advance` ``nstep`` steps, take
+        the sample the end asks for if `advance` did not, and `check`: one control period of a
+        `SingleEngine` (`twowheel_mj.control.stepper.Stepper`). Returns the sensors after the
+        last step as Python floats (``sensordata.tolist()``).
+
+        A period that ends at or before the next ``record_every``-th step is one stepping call,
+        after which MuJoCo's sensors are read once, as a list: the slide check, the fault check
+        and the caller's observation all read it (the same floats the array path reads, so the
+        same decisions, samples and recording bit for bit)."""
+        engine, step, every = self.engine, self.step, self.record_every
+        engine.set_ctrl(ctrl)
+        self.change_steps.append(step)
+        self.change_ctrl.append(ctrl)
+        self.change_segment.append(segment)
+        if nstep > every - step % every or self._unchecked:  # samples inside: the general path
+            self.advance(nstep)
+            if self.step % every:
+                self.sample()
+            self.check()
+            return engine.sensordata.tolist()
+        values = engine.step_and_read(nstep)
+        self.step = step = step + nstep
+        rows = self.rows  # `sample`, whose check of this one row is `fine` on the floats below
+        if rows.n == len(rows.data):
+            rows.grow()
+        rows.data[rows.n] = engine.sensordata
+        rows.n += 1
+        self.steps.append(step)
+        if not engine.fine(values):
+            self._unchecked = 1
+            self.check()
+        return values
+
     def sample(self) -> None:
         """Record the sensors now; check the unchecked samples once a block is full."""
         rows = self.rows
@@ -171,14 +205,16 @@ class Loop:
     def forget(self) -> None:
         """Keep only the latest sample and command: a stepper that records nothing grows not."""
         rows = self.rows
-        rows.data[0] = rows.data[rows.n - 1]
-        rows.n = 1
-        self.steps = self.steps[-1:]
-        self.change_steps = self.change_steps[-1:]
-        self.change_ctrl = self.change_ctrl[-1:]
-        self.change_segment = self.change_segment[-1:]
-        if self.engine.slide is not None:
-            self.engine.slide.forget()
+        if rows.n > 1:
+            rows.data[0] = rows.data[rows.n - 1]
+            rows.n = 1
+        del self.steps[:-1]
+        del self.change_steps[:-1]
+        del self.change_ctrl[:-1]
+        del self.change_segment[:-1]
+        slide = self.engine.slide
+        if slide is not None and slide.events:  # nothing to forget without a switch
+            slide.forget()
 
     def recording(self) -> Recording:
         """What was recorded so far."""

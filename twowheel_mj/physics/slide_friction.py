@@ -31,6 +31,7 @@ operations in both (so a batch equals the single runs bit for bit).
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Sequence
 
 import mujoco
@@ -138,6 +139,7 @@ class SlideFriction:
         # Each wheel's contact sensor (normal, tangent, tangent), for `judges`.
         self._cone_rows = np.concatenate([self.contact + i for i in range(3)]).reshape(3, 2).T
         self._cone_rows = self._cone_rows.ravel()
+        self._cone_values = operator.itemgetter(*self._cone_rows.tolist())
         self.enabled = np.ones(self.nsim, dtype=bool) if enabled is None else np.asarray(enabled)
         self.sliding = np.zeros((self.nsim, 2), dtype=bool)
         self.calm = np.zeros((self.nsim, 2), dtype=np.int64)  # checks in a row below GRIP_SPEED
@@ -350,10 +352,11 @@ class SlideFriction:
                 self.events.append((step, 0, wheel, state))
         return np.zeros(1, dtype=np.int64)
 
-    def judges(self, row: np.ndarray) -> bool:
+    def judges(self, row: np.ndarray | list[float]) -> bool:
         """Whether `update` of a single run (simulation 0) would judge anything on its sensors
-        ``row`` (nsensordata,): False exactly where it returns at once (no wheel sliding, on its
-        cone or off the floor), in plain floats, for the check after every stepping call."""
+        ``row`` (nsensordata,), an array or its ``tolist()``: False exactly where it returns at
+        once (no wheel sliding, on its cone or off the floor), in plain floats, for the check
+        after every stepping call."""
         if not self.enabled[0]:
             return False
         if self.sliding[0, 0] or self.sliding[0, 1]:
@@ -361,11 +364,11 @@ class SlideFriction:
         (cone_left, cone_right), (air_left, air_right) = self._contacts_one(row)
         return cone_left or cone_right or air_left or air_right
 
-    def _contacts_one(self, row: np.ndarray) -> tuple[tuple[bool, bool], tuple[bool, bool]]:
+    def _contacts_one(self, row) -> tuple[tuple[bool, bool], tuple[bool, bool]]:
         """Each wheel of simulation 0 on its friction cone, and off the floor, read from its
-        sensors ``row`` (nsensordata,) in plain floats: `update`'s ``on_cone`` and
-        ``airborne`` (``((1 - ON_CONE) mu N) ** 2`` is ``c * c``)."""
-        n0, a0, b0, n1, a1, b1 = row[self._cone_rows].tolist()
+        sensors ``row`` (nsensordata,), an array or its ``tolist()``, in plain floats:
+        `update`'s ``on_cone`` and ``airborne`` (``((1 - ON_CONE) mu N) ** 2`` is ``c * c``)."""
+        n0, a0, b0, n1, a1, b1 = self._cone_values(row if type(row) is list else row.tolist())
         share = (1 - ON_CONE) * float(self.mu[0, 0])
         c0, c1 = share * n0, share * n1
         return (a0 * a0 + b0 * b0 >= c0 * c0, a1 * a1 + b1 * b1 >= c1 * c1), (n0 <= 0.0, n1 <= 0.0)
