@@ -122,12 +122,13 @@ MUTATIONS = (
     ),
     _one(
         "stepper-holds-one-step-long", "twowheel_mj/control/stepper.py",
-        "loop.advance(self.control_steps)", "loop.advance(self.control_steps + 1)",
+        "n = steps - loop.step % steps", "n = steps + 1 - loop.step % steps",
         "tests/test_stepper.py::test_stepped_commands_equal_the_program_bit_for_bit",
     ),
     _one(
-        "loop-drops-the-period-end-sample", "twowheel_mj/control/stepper.py",
-        "                loop.sample()  # a period end is always a sample", "                pass",
+        "loop-drops-the-period-end-sample", "twowheel_mj/physics/loop.py",
+        "            if self.step % every:\n                self.sample()",
+        "            if self.step % every:\n                pass",
         "tests/test_stepper.py::test_every_period_end_is_a_sample",
     ),
     _one(
@@ -148,16 +149,15 @@ MUTATIONS = (
         "tests/test_env.py::test_observation_errors_are_in_the_body_frame",
     ),
     _one(
-        "stepper-fault-never-checked", "twowheel_mj/control/stepper.py",
-        "            loop.check()\n        except SimulationError",
-        "            pass\n        except SimulationError",
+        "stepper-fault-never-checked", "twowheel_mj/physics/loop.py",
+        "        if not engine.fine(values):", "        if False:",
         "tests/test_stepper.py::test_a_fault_ends_the_episode",
     ),
     _one(
         "stepper-ramp-hold-jumps", "twowheel_mj/control/stepper.py",
         "loop.send(start + change * (i / n), accel, self._segment)",
         "loop.send(start + change, accel, self._segment)",
-        "tests/test_tracker.py::test_a_ramped_hold_ends_each_period_on_its_command",
+        "tests/test_stepper.py::test_a_ramped_hold_ends_each_period_on_its_command",
         "tests/test_tracker.py::test_a_ramped_hold_keeps_the_bowtie_corners_under_slip",
     ),
     _one(
@@ -215,7 +215,8 @@ MUTATIONS = (
     ),
     _one(
         "env-effort-weight-doubled", "twowheel_mj/control/env.py",
-        "+ self.effort_weight * effort)", "+ 2 * self.effort_weight * effort)",
+        "effort_term = -self.effort_weight * effort",
+        "effort_term = -2 * self.effort_weight * effort",
         "tests/test_env_reward.py",
     ),
     _one(

@@ -95,7 +95,8 @@ class Loop:
     `run` drives it from a `CommandSource`; `twowheel_mj.control.stepper.Stepper` drives it one
     control period per call. Both send commands with `send`, step with `advance` (a sample after
     every ``record_every``-th step) and take the extra samples a segment end asks for with `sample`,
-    so a user's commands meet the same servo model, recording and fault checks as a program's.
+    so a user's commands meet the same servo model, recording and fault checks as a program's; a
+    stepper's period is `hold`, those three in one call that reads MuJoCo's sensors once.
 
     Args:
       engine: a settled `SingleEngine` or `BatchEngine`.
