@@ -12,12 +12,13 @@ one process, min over the repeats of the time per control period:
   same commands as the stepper (each written into ``data.ctrl`` before its period), no servo
   feedforward, recording or checks: the same physics, so the ratios measure only our Python.
   The former baseline (an unsettled ``MjData`` at rest, whose contacts cost the solver less:
-  about 0.8x the driven one's time) is printed below it for comparison;
+  0.87-0.88x the driven one's time in two runs of this script) is printed below it for comparison;
 - stepper: `twowheel_mj.control.stepper.Stepper.step` (commands checked, sample and fault check
   every period, an `Observation` built);
-- env: `twowheel_mj.control.env.TrackEnv.step` (the above plus the reference, observation vector,
-  reward, info), and through ``gymnasium.make`` (its order-enforcing and checking wrappers, and
-  the TimeLimit of the registered spec).
+- env: `twowheel_mj.control.env.TrackEnv.step` (the stepper's period, reading its floats
+  without the `Observation` arrays, plus the reference, observation vector, reward, info), and
+  through ``gymnasium.make`` (its order-enforcing and checking wrappers, and the TimeLimit of
+  the registered spec).
 
 The table's ratios are to the bare ``mj_step`` (the issue's targets: Stepper <= 1.15, TrackEnv
 <= 1.3) and to the core. ``--vector N`` adds the throughput of N environments (steps per second

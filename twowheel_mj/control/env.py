@@ -138,6 +138,9 @@ def scaled_builtin(name: str, params: VehicleParams) -> Program:
     return scaled(program, params.half_width, min(1.0, limit / (3.0 * fastest)))
 
 
+_PI, _TWO_PI = math.pi, 2.0 * math.pi
+
+
 def _wrap(angle: float) -> float:
     """``angle`` (rad) wrapped to (-pi, pi]."""
     return math.pi - (math.pi - angle) % (2.0 * math.pi)
@@ -288,6 +291,7 @@ class TrackEnv(gymnasium.Env):
         wheels = vehicle_model.index
         self._wheel_geoms = [wheels.left_wheel_geom, wheels.right_wheel_geom]
         self._stepper = Stepper(vehicle=vehicle_model, control_period=control_period, hold=hold)
+        self._wheel_radius = self._stepper.wheel_radius
         self.control_period = self._stepper.control_period
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.control_period}
         self._reference(vehicle_model)
@@ -446,8 +450,9 @@ class TrackEnv(gymnasium.Env):
             turn = b * self._params.half_width
             v_left, v_right = a - turn, a + turn
         v_max = self._v_max  # a twist in the box is in the servo range; guard the last ulp
-        v_left = max(-v_max, min(v_max, v_left))
-        v_right = max(-v_max, min(v_max, v_right))
+        if not (-v_max <= v_left <= v_max and -v_max <= v_right <= v_max):
+            v_left = max(-v_max, min(v_max, v_left))
+            v_right = max(-v_max, min(v_max, v_right))
         state = self._stepper._step(v_left, v_right, None, None)  # the observation's floats
         self._period = period + 1
         observation, error, heading = self._observe(state)
@@ -478,15 +483,17 @@ class TrackEnv(gymnasium.Env):
         """The observation vector, the position error (m) and the heading error (rad), from the
         stepper's observation as floats (`Stepper` ``_state``: pose, twist, wheel angles,
         wheel speeds, ...; no arrays made)."""
-        k = min(self._period, self.n_periods)
+        k, last = self._period, self.n_periods
+        if k > last:
+            k = last
         x, y, theta, v, omega = state[0], state[1], state[2], state[3], state[4]
         rx, ry, rtheta = self._ref_rows[k]
         c, s = math.cos(theta), math.sin(theta)
         dx, dy = rx - x, ry - y
-        r = self._stepper.wheel_radius
+        r = self._wheel_radius
         w_left, w_right = state[7] * r, state[8] * r
         v_ref, omega_ref = self._ref_twist_rows[k]
-        heading = _wrap(rtheta - theta)
+        heading = _PI - (_PI - (rtheta - theta)) % _TWO_PI  # `_wrap`, inline
         observation = np.array(
             [
                 c * dx + s * dy,
