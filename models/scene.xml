@@ -6,9 +6,10 @@
     <global offwidth="1920" offheight="1080" azimuth="120" elevation="-25"/>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
     <!-- Shadow map 1024 px a side, not MuJoCo's 4096: on software GL its pass costs the same
-         whatever the frame size; 0.68x the CPU per two-view frame, the frames 51.7 dB from the
-         4096 ones, 0.03% of pixels (shadow edges) off by more than 8 levels
-         (benchmarks/shadow_size.py, load 5). -->
+         whatever the frame size; 0.75x the CPU per two-view frame (0.68x at load 5), the frames
+         51.7 dB from the 4096 ones, 0.03% of pixels (shadow edges) off by more than 8 levels
+         (benchmarks/frame_settings.py, load 0.9). The floor's reflectance is drawn only where
+         asked: videos leave it out by default (VideoOptions.reflection). -->
     <quality shadowsize="1024"/>
   </visual>
 

@@ -414,3 +414,36 @@ def test_the_legend_keys_each_segment_colour(square_frames, small_square):
         corner = drawn[top + 1, left + 1]  # off the number written in the middle
         expected = np.round(255 * np.array(segment_rgba(k)[:3]))
         assert np.abs(corner - expected).max() <= 1, (k, corner, expected)
+
+
+def test_the_floors_reflection_is_drawn_only_when_asked(gl, vehicle, drive):
+    """`VideoOptions.reflection` (off by default) draws the floor's mirror image of the vehicle
+    below it in the chase view, and changes nothing above the vehicle (planted: the option not
+    passed to the scene's flag, the two frames identical)."""
+    _, trajectory = drive
+    off = VideoOptions(width=320, height=240, camera="chase", trails=False, overlay=False,
+                       ghost=False)  # fmt: skip
+    assert off.reflection is False
+    frames = []
+    for options in (off, dataclasses.replace(off, reflection=True)):
+        with VideoRenderer(trajectory, vehicle, options=options) as renderer:
+            frames.append(renderer.frame(1.0).astype(int))
+    plain, mirrored = frames
+    rows, _ = np.nonzero(np.abs(mirrored - plain).sum(axis=2) > 15)
+    vehicle_rows, _ = np.nonzero((plain[..., 2] > 150) & (plain[..., 0] < 100))  # blue plate
+    assert len(rows) > 100, len(rows)  # measured 635 px
+    # Image rows grow downwards: the mirror image lies below the plate (measured: its pixels'
+    # mean row 175 against the plate's 122, none above the plate's top row 106).
+    assert rows.mean() > vehicle_rows.mean(), (rows.mean(), vehicle_rows.mean())
+    assert rows.min() >= vehicle_rows.min(), (rows.min(), vehicle_rows.min())
+
+
+def test_the_reflection_flag_reaches_the_video_options():
+    import argparse
+
+    from twowheel_mj.commands._video import add_video_options, video_options
+
+    parser = argparse.ArgumentParser()
+    add_video_options(parser)
+    assert video_options(parser.parse_args(["--video", "a.mp4"])).reflection is False
+    assert video_options(parser.parse_args(["--video", "a.mp4", "--reflection"])).reflection

@@ -50,6 +50,11 @@ def add_video_options(parser: argparse.ArgumentParser) -> None:
         "--beside chase)",
     )
     group.add_argument(
+        "--reflection",
+        action="store_true",
+        help="draw the floor's mirror image (off by default: about 1.7x the CPU per frame)",
+    )
+    group.add_argument(
         "--video-duration",
         type=float,
         default=None,
@@ -77,6 +82,7 @@ def video_options(args: argparse.Namespace) -> VideoOptions | None:
         camera=args.camera,
         beside=getattr(args, "beside", None),
         duration=args.video_duration,
+        reflection=getattr(args, "reflection", False),
     )
 
 

@@ -55,6 +55,12 @@ class VideoOptions:
         trails and segment colours (with ``trails``) and, on the top view, the scale bar.
       ghost: draw the closed form beside the physics: a translucent vehicle at the reference
         pose of the commands sent (`Trajectory.reference`), when the run has one.
+      reflection: draw the floor's faint mirror image (its material's 0.1 reflectance in
+        ``models/scene.xml``). Off by default: MuJoCo draws the scene a second time, mirrored,
+        for a reflective floor; on a CPU (Mesa llvmpipe) a two-view 960x360 frame costs 0.59x
+        the CPU without it, and differs only where the reflection was: 45.3 dB from the frame
+        with it, 1.0% of pixels (the mirror images of the wheels and trails) off by more than 8
+        levels (``python benchmarks/frame_settings.py``, load 0.9).
     """
 
     width: int = 640
@@ -67,6 +73,7 @@ class VideoOptions:
     overlay: bool = True
     beside: str | None = None
     ghost: bool = True
+    reflection: bool = False
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):

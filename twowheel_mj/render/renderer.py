@@ -211,6 +211,9 @@ class VideoRenderer:
         view_width, view_height = options.view_size()
         self._renderer = open_renderer(model, view_width, view_height, max_geom=max_geom)
         scene = self._renderer.scene
+        # The floor's mirror pass (VideoOptions.reflection); the flag is the scene's, read by
+        # mjr_render at every frame, so setting it once holds for the renderer's life.
+        scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = bool(options.reflection)
         self._geoms = scene.geoms  # views into the scene's geom buffer, fetched once
         self._views = [self._view(name) for name in options.views]
         self._camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "top")
