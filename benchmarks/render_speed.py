@@ -4,9 +4,9 @@ Measures, in one run on this machine:
 
 - frames/s of `twowheel_mj.render.renderer.VideoRenderer.frame` (pose replay, trails, caster,
   overlay) over the stadium run, against a bare ``Renderer.update_scene`` + ``render`` loop at
-  the same size and camera (target ratio >= 0.9). The two loops alternate in rounds and each
-  reports its median round, so that a background burst on a 2-core machine does not favour
-  either;
+  the same size, camera and reflection setting (target ratio >= 0.9). The two loops alternate
+  in rounds and each reports its median round, so that a background burst on a 2-core machine
+  does not favour either;
 - frames/s of `render_video` (the same frames, encoded to mp4 by ffmpeg);
 - the mp4 encoder's settings: ms per frame and the PSNR of the decoded frames against the
   rendered ones (the frame difference, in dB over the whole frame) for libx264's presets, on
@@ -62,6 +62,8 @@ def render_loops(options: VideoOptions, rounds: int, per_round: int) -> dict[str
     project_fps, bare_fps = [], []
     with VideoRenderer(trajectory, vehicle, program=program, options=options) as ours:
         bare = mujoco.Renderer(vehicle.model, options.height, options.width)
+        # The same scene as ours: the floor's reflection drawn or not as the options say.
+        bare.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = bool(options.reflection)
         data = mujoco.MjData(vehicle.model)
         mujoco.mj_forward(vehicle.model, data)
         camera = options.camera

@@ -254,3 +254,19 @@ def test_the_clis_preset_names_are_the_vehicles():
     assert _common.PRESETS == params.PRESETS
     for name in params.PRESETS:
         assert params.VehicleParams.resolve(name) == getattr(params.VehicleParams, name)()
+
+
+def test_a_model_built_without_textures_steps_the_same_bit_for_bit():
+    """`Vehicle.build(textures=False)` (a sweep's models) leaves out only the scene's 5 MB of
+    texels: the same qpos after 300 steps of a turn (planted: the option also nudging the
+    timestep by 1e-12 s, the states then differ)."""
+    with_textures, without = Vehicle.build(), Vehicle.build(textures=False)
+    assert with_textures.model.ntexdata > 1_000_000 and without.model.ntexdata == 0
+    states = []
+    for vehicle in (with_textures, without):
+        model = vehicle.model
+        data = mujoco.MjData(model)
+        data.ctrl[[vehicle.index.left_motor, vehicle.index.right_motor]] = (5.0, 9.0)
+        mujoco.mj_step(model, data, nstep=300)
+        states.append(np.concatenate([data.qpos, data.qvel, data.sensordata]))
+    assert np.array_equal(states[0], states[1])

@@ -368,14 +368,16 @@ class Program:
         return np.concatenate([[0.0], np.cumsum([s.duration for s in self.segments])])
 
     def waypoints(self) -> np.ndarray:
-        """Exact planned pose at the start and at every segment end, shape (n_segments + 1, 3)."""
+        """Exact planned pose at the start and at every segment end, shape (n_segments + 1, 3):
+        `kinematics.pose_at` of each segment from the last one's end, on the values the
+        program and its segments checked when they were made (not checked again)."""
         poses = [np.asarray(self.pose0, dtype=float)]
+        length = self.half_width
         for segment in self.segments:
-            poses.append(
-                kinematics.pose_at(
-                    poses[-1], segment.v_left, segment.v_right, self.half_width, segment.duration
-                )
-            )
+            v_left, v_right = segment.v_left, segment.v_right
+            speed = kinematics._center_speed(v_left, v_right)
+            rate = kinematics._yaw_rate(v_left, v_right, length)
+            poses.append(kinematics._arc(poses[-1], speed, rate, segment.duration))
         return np.stack(poses)
 
     def segment_at(self, t: np.ndarray) -> np.ndarray:

@@ -239,8 +239,10 @@ class BatchEngine:
         models = [v.model for v in vehicles]
         coulomb = np.array([v.params.slide_model == "coulomb" for v in vehicles])
         if coulomb.any():  # each simulation switches its own wheels' contact: its own model
-            # A model given for several simulations is copied for each after the first (a copy
-            # carries the scene's 5 MB of textures); the wheels' contact is reset at `settle`.
+            # A model given for several simulations is copied for each after the first (with
+            # the scene's textures a copy carries 5 MB of them: the sweep's models are built
+            # without, `Vehicle.build(textures=False)`); the wheels' contact is reset at
+            # `settle`.
             seen: set[int] = set()
             models = [copy.copy(m) if id(m) in seen else seen.add(id(m)) or m for m in models]
             self.slide = SlideFriction(first, models, enabled=coulomb)
@@ -360,13 +362,16 @@ class BatchEngine:
                     self._call(self.batch.step, end, among=bulk, nstep=int(n))
                     left[bulk] = 0
                     self._switch(bulk, nstep - left)
-                if single.any():
-                    self._xfrc[:, slide.bodies] = slide.forces(
-                        self._qpos, self._qvel, self.sensordata
+                if single.any():  # their rows only: the same numbers, row by row
+                    ids = np.flatnonzero(single)
+                    wheels, motors = np.ix_(ids, slide.bodies), np.ix_(ids, slide.motors)
+                    qvel = self._qvel[ids]
+                    self._xfrc[wheels] = slide.forces(
+                        self._qpos[ids], qvel, self.sensordata[ids], ids
                     )
-                    self._ctrl[:, slide.motors] = slide.servo_ctrl(command, self._qvel)
+                    self._ctrl[motors] = slide.servo_ctrl(command[ids], qvel, ids)
                     self._call(self.batch.step, end, among=single, nstep=1)
-                    self._ctrl[:, slide.motors] = command
+                    self._ctrl[motors] = command[ids]
                     left[single] -= 1
                     self._switch(single, nstep - left)
         self._step += nstep

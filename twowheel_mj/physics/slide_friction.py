@@ -143,7 +143,7 @@ class SlideFriction:
         self.calm = np.zeros((self.nsim, 2), dtype=np.int64)  # checks in a row below GRIP_SPEED
         self.last_slip = np.zeros((self.nsim, 2, 2))  # each contact's slip at the last check
         self.mu = np.zeros((self.nsim, 1))
-        self._fresh: tuple | None = None  # (qpos, qvel, contact slip) last computed, `_slip_of`
+        self._fresh: tuple | None = None  # (qpos, qvel, slip, simulations) last, `_slip_of`
         self.events: list[tuple[int, int, int, bool]] = []
         """Each switch: (physics step after which it happened, simulation, wheel 0 left / 1
         right, True when the wheel started to slide, False when it gripped again)."""
@@ -206,16 +206,24 @@ class SlideFriction:
         big_y = omega[1] + spin * ay
         return vx - height * big_y, vy + height * big_x, height
 
-    def _slip_of(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
-        """`contact_slip`, computed again only when the state differs from the last one it was
-        computed on: it is a function of qpos and qvel alone, and the force before a sliding
-        step reads the state the slide update after the last step read (one `contact_slip` a
-        sliding step instead of two, the same numbers)."""
+    def _slip_of(
+        self, qpos: np.ndarray, qvel: np.ndarray, ids: np.ndarray | None = None
+    ) -> tuple[np.ndarray, ...]:
+        """`contact_slip` of the simulations ``ids`` (their rows ``qpos``, ``qvel``; None: all),
+        computed again only when the simulations or their state differ from the last call's:
+        it is a function of qpos and qvel alone, and the force before a sliding step reads the
+        state the slide update after the last step read (one `contact_slip` a sliding step
+        instead of two, the same numbers)."""
         last = self._fresh
-        if last is not None and np.array_equal(last[0], qpos) and np.array_equal(last[1], qvel):
+        if (
+            last is not None
+            and np.array_equal(last[3], ids if ids is not None else ())
+            and np.array_equal(last[0], qpos)
+            and np.array_equal(last[1], qvel)
+        ):
             return last[2]
         slip = self.contact_slip(qpos, qvel)
-        self._fresh = (qpos.copy(), qvel.copy(), slip)
+        self._fresh = (qpos.copy(), qvel.copy(), slip, () if ids is None else ids.copy())
         return slip
 
     def _contact_slip_one(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -274,40 +282,49 @@ class SlideFriction:
         if self.nsim == 1 and among is None:  # a single run, every sliding step: plain floats
             return self._update_one(step, qpos, qvel, sensordata)
         judged = self.enabled if among is None else self.enabled & among
-        rows = judged[:, None]  # only the judged simulations' state moves
-        normal = sensordata[:, self.contact]
-        t1, t2 = sensordata[:, self.contact + 1], sensordata[:, self.contact + 2]
-        on_cone = t1 * t1 + t2 * t2 >= ((1 - ON_CONE) * self.mu * normal) ** 2
+        # Only the judged simulations' rows are computed: every operation is elementwise, so
+        # each row's numbers are those of the whole batch's arrays.
+        ids = np.flatnonzero(judged)
+        sensors = sensordata[ids]
+        normal = sensors[:, self.contact]
+        t1, t2 = sensors[:, self.contact + 1], sensors[:, self.contact + 2]
+        on_cone = t1 * t1 + t2 * t2 >= ((1 - ON_CONE) * self.mu[ids] * normal) ** 2
         # Off the floor (no contact force) a wheel whose rim outruns the ground lands sliding.
         airborne = normal <= 0.0
-        if not ((on_cone | airborne | self.sliding) & rows).any():
+        sliding = self.sliding[ids]
+        busy = on_cone | airborne | sliding
+        if not busy.any():
             return np.zeros(0, dtype=np.int64)  # every wheel grips with room: nothing to judge
-        sx, sy, _ = self._slip_of(qpos, qvel)
+        every = ids.size == self.nsim
+        rows = slice(None) if every else ids
+        sx, sy, _ = self._slip_of(qpos[rows], qvel[rows], None if every else ids)
         speed = np.sqrt(sx * sx + sy * sy)
         # A wheel on its cone beside one with room left slides only once its slip runs away.
-        partner = (on_cone | airborne | self.sliding)[:, ::-1]
-        start = (~self.sliding & (on_cone | airborne) & (speed > SLIDE_SPEED)
+        partner = busy[:, ::-1]
+        start = (~sliding & (on_cone | airborne) & (speed > SLIDE_SPEED)
                  & (partner | (speed > LONE_SLIDE_SPEED)))  # fmt: skip
-        calm = np.where(self.sliding & (speed < GRIP_SPEED), self.calm + 1, 0)
-        self.calm = np.where(rows, calm, self.calm)
+        calm = np.where(sliding & (speed < GRIP_SPEED), self.calm[ids] + 1, 0)
+        self.calm[ids] = calm
         # A slip that turned back since the last check overshot: mu N against it was more than
         # the grip needs, which explicit Coulomb friction cannot hold (the wheel sticks).
-        turned = sx * self.last_slip[..., 0] + sy * self.last_slip[..., 1] < 0.0
-        self.last_slip = np.where(rows[..., None], np.stack([sx, sy], axis=-1), self.last_slip)
-        stop = self.sliding & ((self.calm >= GRIP_CHECKS) | turned)
-        switched = (start | stop) & rows
+        last = self.last_slip[ids]
+        turned = sx * last[..., 0] + sy * last[..., 1] < 0.0
+        self.last_slip[ids] = np.stack([sx, sy], axis=-1)
+        stop = sliding & ((calm >= GRIP_CHECKS) | turned)
+        switched = start | stop
         if not switched.any():
             return np.zeros(0, dtype=np.int64)
-        self.sliding ^= switched
-        self.calm[switched] = 0
+        self.sliding[ids] = sliding ^ switched
         steps = np.broadcast_to(step, (self.nsim,))
-        for sim, wheel in zip(*np.nonzero(switched), strict=True):
-            self.models[sim].geom_condim[self.geoms[wheel]] = (
-                1 if self.sliding[sim, wheel] else self.grip_condim[wheel]
-            )
+        for row, wheel in zip(*np.nonzero(switched), strict=True):  # simulations in order
+            sim = int(ids[row])
+            self.calm[sim, wheel] = 0
             state = bool(self.sliding[sim, wheel])
-            self.events.append((int(steps[sim]), int(sim), int(wheel), state))
-        return np.flatnonzero(switched.any(axis=1))
+            self.models[sim].geom_condim[self.geoms[wheel]] = (
+                1 if state else self.grip_condim[wheel]
+            )
+            self.events.append((int(steps[sim]), sim, int(wheel), state))
+        return ids[switched.any(axis=1)]
 
     def _update_one(self, step, qpos, qvel, sensordata) -> np.ndarray:
         """`update` of one simulation (every simulation judged) in Python floats and bools: the
@@ -370,17 +387,25 @@ class SlideFriction:
         c0, c1 = share * n0, share * n1
         return (a0 * a0 + b0 * b0 >= c0 * c0, a1 * a1 + b1 * b1 >= c1 * c1), (n0 <= 0.0, n1 <= 0.0)
 
-    def forces(self, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray) -> np.ndarray:
+    def forces(
+        self,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        sensordata: np.ndarray,
+        ids: np.ndarray | None = None,
+    ) -> np.ndarray:
         """``xfrc_applied`` rows of the two wheel bodies: Coulomb friction on each sliding wheel
-        at its contact point, zero on a gripping one, shape (nsim, 2, 6) (N, N m; world frame,
-        about the wheel's centre of mass)."""
-        sx, sy, height = self._slip_of(qpos, qvel)
+        at its contact point, zero on a gripping one, shape (k, 2, 6) (N, N m; world frame,
+        about the wheel's centre of mass), for the simulations ``ids`` whose rows ``qpos``,
+        ``qvel`` and ``sensordata`` are (None: all nsim)."""
+        sx, sy, height = self._slip_of(qpos, qvel, ids)
+        rows = slice(None) if ids is None else ids
         speed = np.sqrt(sx * sx + sy * sy)
         normal = np.maximum(sensordata[:, self.contact], 0.0)
-        scale = np.where(self.sliding & (speed > 0.0), self.mu * normal, 0.0)
+        scale = np.where(self.sliding[rows] & (speed > 0.0), self.mu[rows] * normal, 0.0)
         scale = scale / np.where(speed > 0.0, speed, 1.0)
         fx, fy = -scale * sx, -scale * sy
-        out = np.zeros((self.nsim, 2, 6))
+        out = np.zeros((len(sx), 2, 6))
         out[..., 0], out[..., 1] = fx, fy
         # Torque of a force at (0, 0, -h) from the centre: (h F_y, -h F_x, 0).
         out[..., 3], out[..., 4] = height * fy, -height * fx
@@ -407,15 +432,19 @@ class SlideFriction:
         last = {(sim, wheel): (step, sim, wheel, state) for step, sim, wheel, state in self.events}
         self.events[:] = sorted(last.values())
 
-    def servo_ctrl(self, ctrl: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """The servo commands (rad/s) to send for ``ctrl`` (nsim, 2) so that a sliding wheel's
+    def servo_ctrl(
+        self, ctrl: np.ndarray, qvel: np.ndarray, ids: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The servo commands (rad/s) to send for ``ctrl`` (k, 2) so that a sliding wheel's
         servo torque kv (ctrl - w) stays inside its limit: the command moved to within
         limit / kv of the wheel's speed w. MuJoCo clamps the torque itself otherwise, and a
         clamped velocity servo is no longer integrated implicitly: on a free-spinning (sliding)
         wheel, kv dt / I_w = 4.6 on the paper car and 65 on the plain servo, far past the explicit
         limit 2, so the torque flipped between its limits every step and the slip never
-        settled. A gripping wheel's command is left as it is."""
+        settled. A gripping wheel's command is left as it is. ``ctrl`` and ``qvel`` are the rows
+        of the simulations ``ids`` (None: all nsim)."""
+        rows = slice(None) if ids is None else ids
         spin = qvel[:, self.spin_qvel]
-        reach = self.torque / self.kv
+        reach = self.torque[rows] / self.kv[rows]
         held = np.clip(ctrl, spin - reach, spin + reach)
-        return np.where(self.sliding, held, ctrl)
+        return np.where(self.sliding[rows], held, ctrl)

@@ -146,13 +146,26 @@ def make_spec(params: VehicleParams | None = None) -> mujoco.MjSpec:
     return spec
 
 
-def make_model(params: VehicleParams | None = None) -> mujoco.MjModel:
+def make_model(params: VehicleParams | None = None, *, textures: bool = True) -> mujoco.MjModel:
     """Compiles :func:`make_spec` (``None`` means the paper's vehicle).
 
     Args:
         params: The variant.
+        textures: False leaves out the scene's textures (the sky and the floor's checker, 5 MB
+            of texels that MuJoCo generates at compile time): for models that are stepped and
+            never drawn, such as a sweep's. Textures are visual only: no physics quantity reads
+            them, so the trajectories are the same bit for bit (``tests/test_sweep.py``); the
+            compile takes 1.2 ms instead of 31 ms, and a copy of the model 0.6 ms instead of
+            4.8 ms (measured on the 2-core CPU, ``python benchmarks/sweep_speed.py`` says where
+            the sweep spends it).
 
     Returns:
         The compiled ``mujoco.MjModel``.
     """
-    return make_spec(params).compile()
+    spec = make_spec(params)
+    if not textures:
+        for texture in list(spec.textures):
+            spec.delete(texture)
+        for material in spec.materials:
+            material.textures = [""] * len(material.textures)
+    return spec.compile()

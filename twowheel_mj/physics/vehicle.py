@@ -142,11 +142,13 @@ class Vehicle:
     params: VehicleParams
 
     @classmethod
-    def build(cls, params: VehicleParams | None = None) -> Vehicle:
+    def build(cls, params: VehicleParams | None = None, *, textures: bool = True) -> Vehicle:
+        """Compile the vehicle of ``params`` (None: the paper's) in the scene; ``textures``
+        False leaves out the scene's textures for a model that is never drawn (`make_model`)."""
         params = VehicleParams() if params is None else params
         if not isinstance(params, VehicleParams):
             raise ValueError(f"params must be a VehicleParams, got {type(params).__name__}")
-        model = make_model(params)
+        model = make_model(params, textures=textures)
         return cls(model, VehicleIndex.from_model(model), read_geometry(model), params)
 
     def sensor_slices(self) -> dict[str, slice]:

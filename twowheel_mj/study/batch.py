@@ -1,7 +1,8 @@
 """The batch runner: many `Case` stepped together by ``mujoco.batch.Batch``, on the stepping core.
 
 `run_cases` steps cases with MuJoCo's own thread pool: every distinct `VehicleParams` is compiled
-once by `Vehicle.build` (exactly as the serial runner does) and handed to the batch through
+once by `Vehicle.build` (as the serial runner does, without the scene's textures: the physics
+is the same, the compile and each model copy cheaper) and handed to the batch through
 ``Batch.set_models``, so structural variants (cone, wheel shape, masses, CoM) and numeric ones
 share one batch. The steps are rolled out in C (``Batch.rollout``, a chunk of every simulation's
 per-step servo commands at a time, `twowheel_mj.physics.rolled_batch`), with the stepping core's
@@ -108,7 +109,7 @@ def _build(params: VehicleParams, built: dict[VehicleParams, Vehicle]) -> Vehicl
     family = dataclasses.replace(params, friction=VehicleParams.friction)
     sibling = built.get(family)
     if sibling is None:
-        vehicle = Vehicle.build(params)
+        vehicle = Vehicle.build(params, textures=False)  # never drawn: copies cost 0.6 ms
         built[family] = vehicle  # type: ignore[index]
         return vehicle
     model = copy.copy(sibling.model)
@@ -157,7 +158,7 @@ def check_cases(cases: Sequence[Case], *, record_every: int = DEFAULT_RECORD_EVE
         p = case.params
         key = (p.half_width, p.wheel_radius, p.max_wheel_speed, p.timestep, p.wheel_geom)
         if key not in probes:
-            probes[key] = Vehicle.build(p)
+            probes[key] = Vehicle.build(p, textures=False)  # read, never drawn
         try:
             # A sweep measures what the servos do, saturated or not.
             plan = plan_run(case.program(), probes[key], record_every=record_every,
