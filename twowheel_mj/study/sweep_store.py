@@ -411,17 +411,6 @@ class SweepStore:
         self._sources = [self.path]
         return count
 
-    def _ordered(self, keys: Sequence[str], order: Sequence[str]) -> list[int]:
-        """Indices into ``keys`` (the first row of each key): those of ``order``, in its order,
-        then the others as found."""
-        first: dict[str, int] = {}
-        for i, key in enumerate(keys):
-            first.setdefault(key, i)
-        wanted = set(order)
-        ours = [k for k in order if k in first]  # a case given twice has its row twice
-        others = [k for k in first if k not in wanted]
-        return [first[k] for k in (*ours, *others)]
-
     def _finish_csv(self, sources: list[Path], order: Sequence[str]) -> int:
         at = self.columns.index(KEY_COLUMN)
         status = self.columns.index("status") if "status" in self.columns else None
@@ -464,7 +453,8 @@ class SweepStore:
     def _finish_parquet(self, sources: list[Path], order: Sequence[str]) -> int:
         pyarrow, parquet = require_pyarrow()
         table = pyarrow.concat_tables(parquet.read_table(source) for source in sources)
-        picked = self._ordered(table[KEY_COLUMN].to_pylist(), order)
+        keys = (int(key, 16) for key in table[KEY_COLUMN].to_pylist())
+        picked = _ordered_rows(np.fromiter(keys, dtype=np.uint64, count=len(table)), order)
         if "status" in self.columns:
             statuses = table["status"].to_pylist()
             self.stopped = sum(statuses[i] != "ok" for i in picked)
