@@ -16,6 +16,7 @@ matched by `case_key`.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import math
@@ -335,21 +336,18 @@ def run_sweep(
     # every grid axis is a column (speed and radius too, beside the wheel speeds they give)
     extra = sorted({name for case in cases for name, _ in case.axes} - set(CASE_COLUMNS))
     columns = (*CASE_COLUMNS, *extra, *slip.METRIC_COLUMNS, *RUN_COLUMNS, KEY_COLUMN)
-    store = None
+    opened = contextlib.nullcontext()
     if output is not None:
-        store = SweepStore(
+        opened = SweepStore(
             output, columns, text_columns=_text_columns(columns, cases), resume=resume
         )
-    keys = [case_key(case, record_every) for case in cases]
-    try:
+    with opened as store:  # the output's lock goes on any exit
+        keys = [case_key(case, record_every) for case in cases]
         stored = _stored_keys(store, cases, keys) if store is not None and resume else set()
         return _run_stored(
             cases, keys, stored, store, columns, sizes, record_every, nthread, max_batch,
             chunk_size, progress, on_start, cluster, output, keep_rows,
         )  # fmt: skip
-    finally:
-        if store is not None:
-            store.close()  # the output's lock goes on any exit
 
 
 def _expected(case: Case) -> dict[str, Any]:
