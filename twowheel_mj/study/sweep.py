@@ -336,6 +336,8 @@ def run_sweep(
     # every grid axis is a column (speed and radius too, beside the wheel speeds they give)
     extra = sorted({name for case in cases for name, _ in case.axes} - set(CASE_COLUMNS))
     columns = (*CASE_COLUMNS, *extra, *slip.METRIC_COLUMNS, *RUN_COLUMNS, KEY_COLUMN)
+    settings = _Settings(record_every, nthread, max_batch, chunk_size, cluster, output,
+                         keep_rows, progress, on_start)  # fmt: skip
     opened = contextlib.nullcontext()
     if output is not None:
         opened = SweepStore(
@@ -345,9 +347,8 @@ def run_sweep(
         keys = [case_key(case, record_every) for case in cases]
         stored = _stored_keys(store, cases, keys) if store is not None and resume else set()
         return _run_stored(
-            cases, keys, stored, store, columns, sizes, record_every, nthread, max_batch,
-            chunk_size, progress, on_start, cluster, output, keep_rows,
-        )  # fmt: skip
+            cases, keys, settings, columns=columns, sizes=sizes, store=store, stored=stored
+        )
 
 
 def _expected(case: Case) -> dict[str, Any]:
@@ -365,9 +366,35 @@ def _stored_keys(store: SweepStore, cases: Sequence[Case], keys: Sequence[str]) 
     return store.stored_keys(lambda key: _expected(cases[index[key]]) if key in index else None)
 
 
-def _run_stored(cases, keys, stored, store, columns, sizes, record_every, nthread, max_batch,
-                chunk_size, progress, on_start, cluster, output, keep_rows):  # fmt: skip
-    """`run_sweep` once the output is open (and locked) and the stored keys are known."""
+@dataclasses.dataclass(frozen=True)
+class _Settings:
+    """How `run_sweep` runs its cases and reports, its arguments as checked there."""
+
+    record_every: int
+    nthread: int
+    max_batch: int
+    chunk_size: int
+    cluster: Any
+    output: str | os.PathLike[str] | None
+    keep_rows: bool
+    progress: Callable[[float, int], None] | None
+    on_start: Callable[[int, int], None] | None
+
+
+def _run_stored(
+    cases: Sequence[Case],
+    keys: Sequence[str],
+    settings: _Settings,
+    *,
+    columns: Sequence[str],
+    sizes: Sequence[float],
+    store: SweepStore | None,
+    stored: set[str],
+) -> SweepResult:
+    """`run_sweep` once the output is open (and locked) and the stored keys are known:
+    ``sizes`` each case's recording (bytes, `check_cases`), ``stored`` the keys in ``store``."""
+    record_every, nthread, max_batch = settings.record_every, settings.nthread, settings.max_batch
+    progress, cluster, output = settings.progress, settings.cluster, settings.output
     todo = [i for i, key in enumerate(keys) if key not in stored]
     rows: list[dict[str, Any] | None] = [None] * len(cases)
     failures: list[tuple[list[Case], str]] = []
@@ -375,7 +402,7 @@ def _run_stored(cases, keys, stored, store, columns, sizes, record_every, nthrea
     done = [0]
     total = sum(steps[i] for i in todo)
     chunks = [[todo[k] for k in chunk] for chunk in plan_chunks([cases[i] for i in todo],
-                                                                 chunk_size)]  # fmt: skip
+                                                                 settings.chunk_size)]  # fmt: skip
     for chunk in chunks:  # each chunk is one batch in memory: refused now, not when it runs
         check_recorded(sum(sizes[i] for i in chunk), len(chunk), what="a chunk's")
 
@@ -394,7 +421,7 @@ def _run_stored(cases, keys, stored, store, columns, sizes, record_every, nthrea
         skipped = len(cases) - len(todo)
         if store is not None:  # the table is what the output holds, read back
             written = store.finish(keys)
-            if not keep_rows:
+            if not settings.keep_rows:
                 return SweepResult(columns, (), skipped=skipped, written=written,
                                    stopped=store.stopped)  # fmt: skip
             found = store.read_rows(keys)
@@ -402,8 +429,8 @@ def _run_stored(cases, keys, stored, store, columns, sizes, record_every, nthrea
         finished = tuple(row for row in rows if row is not None)
         return SweepResult(columns, finished, skipped=skipped)
 
-    if on_start is not None:
-        on_start(len(todo), len(cases) - len(todo))
+    if settings.on_start is not None:
+        settings.on_start(len(todo), len(cases) - len(todo))
     try:
         if progress is not None and total:
             progress(0, total)
