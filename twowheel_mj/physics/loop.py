@@ -202,6 +202,24 @@ class Loop:
             sliding=sliding,
         )
 
+    def add_samples(self, steps: np.ndarray, sensors: np.ndarray) -> None:
+        """Record samples taken elsewhere (``sensors[i]``: the sensors after step ``steps[i]``,
+        e.g. a ``mujoco.rollout``'s), as `sample` would one at a time; the blocks of
+        ``engine.check_every`` samples they fill are checked in one `check` call."""
+        rows, every = self.rows, self.engine.check_every
+        while rows.n + len(steps) > len(rows.data):
+            rows.grow()
+        pending = self._unchecked + len(steps)
+        filled = max(len(steps) - pending % every, 0)  # those up to the last full block's end
+        for part in (slice(0, filled), slice(filled, len(steps))):
+            count = part.stop - part.start
+            rows.data[rows.n : rows.n + count] = sensors[part]
+            rows.n += count
+            self.steps.extend(steps[part].tolist())
+            self._unchecked += count
+            if part.start == 0 and pending >= every:
+                self.check()
+
 
 def run(engine, source: CommandSource, *, record_every: int) -> Recording:
     """Drive a settled ``engine`` with ``source`` until it is done; sample and check on the way.

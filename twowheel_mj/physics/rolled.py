@@ -231,30 +231,8 @@ class _Runner:
         marks[extra - first - 1] = True
         steps = np.flatnonzero(marks) + first + 1
         loop.step = end
-        self._push(steps, sensors[steps - first - 1])
+        # The full blocks in one check: its first faulty sample (time, segment, message) is
+        # the first faulty block's, as block by block; a rolled chunk has no MuJoCo warning to
+        # name a block by (a chunk that warned was rewound above).
+        loop.add_samples(steps, sensors[steps - first - 1])
         return True
-
-    def _push(self, steps: np.ndarray, rows: np.ndarray) -> None:
-        """Append samples as `Loop.sample` does, and check every block of
-        ``engine.check_every`` samples that they fill, as `Loop.check` does (in one call: the
-        first faulty sample, its time, segment and message, are those of the first faulty
-        block; a rolled chunk has no MuJoCo warning to name a block by)."""
-        loop, plan, engine = self.loop, self.plan, self.engine
-        store = loop.rows
-        while store.n + len(steps) > len(store.data):
-            store.grow()
-        store.data[store.n : store.n + len(steps)] = rows
-        store.n += len(steps)
-        loop.steps.extend(steps.tolist())
-        pending = loop._unchecked + len(steps)
-        full = pending - pending % engine.check_every
-        loop._unchecked = pending - full
-        if not full:
-            return
-        first = store.n - pending
-        # The state a sample holds is one step old: its command is the last sent before that;
-        # the commands sent are the plan's pieces, one each, in order.
-        before = np.maximum(np.array(loop.steps[len(loop.steps) - pending :][:full]) - 1, 0)
-        piece = np.searchsorted(plan.start, before, side="right") - 1
-        engine.check(store.data[first : first + full], before * loop.dt, plan.segment[piece],
-                     plan.commands[piece])  # fmt: skip
