@@ -52,7 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from twowheel_mj.analytic.programs import plan_for
     from twowheel_mj.physics import analysis
-    from twowheel_mj.physics.sim import simulate
+    from twowheel_mj.physics.sim import plan_run, run_plan
     from twowheel_mj.physics.vehicle import Vehicle
 
     vehicle = Vehicle.build(vehicle_params(args))
@@ -67,8 +67,10 @@ def run(args: argparse.Namespace) -> int:
         )
     timed_out: tuple[bool, ...] = (False,) * len(program.segments)
     motion = motion_options(args, vehicle, program)
-    if args.closed_loop is None:
-        trajectory = simulate(program, vehicle=vehicle, **motion)
+    plan = None
+    if args.closed_loop is None:  # `simulate`'s two steps, so the profile is built once
+        plan = plan_run(program, vehicle, **motion)
+        trajectory = run_plan(plan, vehicle)
     else:
         from twowheel_mj.control.closed_loop import simulate_closed_loop
 
@@ -92,12 +94,8 @@ def run(args: argparse.Namespace) -> int:
     closure = analysis.closure_error(trajectory, program)
     slide = analysis.slide_of(trajectory)
     cuts = None
-    if args.closed_loop is None and args.transition == "blend":  # corners cut by design
-        from twowheel_mj.analytic.profiles import profile_program
-
-        keys = ("profile", "transition", "start", "max_accel")
-        blend = profile_program(program, **{key: motion[key] for key in keys})
-        cuts = blend.closest_approach(planned[:, :2])
+    if plan is not None and args.transition == "blend":  # corners cut by design
+        cuts = plan.profile.closest_approach(planned[:, :2])
     if args.csv is not None:
         trajectory.to_csv(args.csv)
     video_from_args(args, trajectory, vehicle=vehicle, program=program)

@@ -20,7 +20,7 @@ import math
 import mujoco
 import numpy as np
 
-from twowheel_mj.analytic.profiles import profile_program
+from twowheel_mj.analytic.profiles import CommandProfile, profile_program
 from twowheel_mj.analytic.segments import Program
 from twowheel_mj.physics import servo
 from twowheel_mj.physics.assembly import build_trajectory
@@ -107,6 +107,8 @@ class RunPlan:
         rest, the first segment's at speed.
       accels: the commands' planned rate of change per piece (rad/s^2), shape (K, 2), for the
         servo's load feedforward; None for the step profile (its commands jump).
+      profile: the command profile the pieces were cut from (`plan_run` keeps it, so a caller
+        that also wants it, e.g. ``path`` for a blend's corners, need not build it again).
     """
 
     starts: np.ndarray
@@ -116,6 +118,7 @@ class RunPlan:
     n_segments: int
     initial_speeds: tuple[float, float] = (0.0, 0.0)
     accels: np.ndarray | None = None
+    profile: CommandProfile | None = None
 
     @property
     def total_steps(self) -> int:
@@ -220,7 +223,9 @@ def plan_run(
         starts, speeds, segment = command.schedule(timestep)
         commands = speeds / radius
         accels = command.slope_at((starts[:-1] + 0.5) * timestep) / radius
-    return RunPlan(starts, commands, segment, program.pose0, n, command.initial_speeds, accels)
+    return RunPlan(
+        starts, commands, segment, program.pose0, n, command.initial_speeds, accels, command
+    )
 
 
 def settled_data(vehicle: Vehicle, pose0: tuple[float, float, float]) -> mujoco.MjData:
