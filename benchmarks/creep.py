@@ -105,7 +105,14 @@ def tyre_estimate(params: VehicleParams) -> dict:
 def lateral_slip(params: VehicleParams, seconds: float = 6.0) -> float:
     """Sideways speed (m/s, outwards > 0) of the left wheel's contact point over the floor in the
     stadium's steady 5.4 m turn (V_L = 2, V_R = 1 m/s, plain servo commands ramped over 1 s),
-    read with ``mj_objectVelocity`` at the contact."""
+    read with ``mj_objectVelocity`` at the contact, under ``params.integrator`` (the model's
+    own is ``discrete``, models/twowheel.xml; `mechanism_rows` names each row's).
+
+    Not `SlideFriction.contact_slip` (physics/slide_friction.py), though both give the wheel's
+    slip: that is the project's own kinematics of the floor point straight below the wheel
+    centre, this MuJoCo's own velocity at MuJoCo's contact point (half the penetration below
+    the floor): an independent reading of what that kinematics assumes, close to it but not
+    the same numbers, and what docs/contact_model.md says was measured."""
     params = dataclasses.replace(params, servo_feedforward=False)
     vehicle = Vehicle.build(params)
     model = vehicle.model
@@ -127,7 +134,9 @@ def lateral_slip(params: VehicleParams, seconds: float = 6.0) -> float:
 
 
 def mechanism_rows(paper: VehicleParams) -> list[tuple[str, str]]:
-    """The measurements behind docs/contact_model.md's "Creep" mechanism, under implicitfast."""
+    """The measurements behind docs/contact_model.md's "Creep" mechanism: the start leads
+    under ``implicitfast`` (the former default; the model's own is ``discrete``), the lateral
+    slip under the integrator each row names."""
     old = dataclasses.replace(paper, integrator="implicitfast")
     rows = []
     for label, params in (
