@@ -55,24 +55,22 @@ def video_frame(path: str | Path, at: float = FRAME_AT) -> np.ndarray:
         with Image.open(path) as image:
             image.seek(int(at * (image.n_frames - 1)))
             return np.asarray(image.convert("RGB"))
-    import imageio_ffmpeg
+    from twowheel_mj.render.video import video_frames
 
-    reader = imageio_ffmpeg.read_frames(str(path), pix_fmt="rgb24")
-    meta = next(reader)
-    width, height = meta["size"]
+    meta, frames = video_frames(path)
     count = max(1, int(round(meta.get("duration", 0) * meta.get("fps", 0))))
     target = int(at * (count - 1))
     frame = None
     try:
-        for k, raw in enumerate(reader):
-            frame = raw
+        for k, each in enumerate(frames):  # the last if the file holds fewer than it says
+            frame = each
             if k >= target:
                 break
     finally:
-        reader.close()
+        frames.close()
     if frame is None:
         raise ValueError(f"video file {str(path)!r} holds no frame")
-    return np.frombuffer(frame, dtype=np.uint8).reshape(height, width, 3)
+    return frame
 
 
 def _png(image) -> bytes:

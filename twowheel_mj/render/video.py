@@ -13,7 +13,7 @@ import dataclasses
 import shutil
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from twowheel_mj.physics.vehicle import Vehicle
 
 __all__ = ["H264_CRF", "H264_PRESET", "VIDEO_SUFFIXES", "VideoInfo", "check_video_path",
-           "read_video", "render_video"]  # fmt: skip
+           "read_video", "render_video", "video_frames"]  # fmt: skip
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 
@@ -190,6 +190,20 @@ def read_video(path: str | Path) -> np.ndarray:
     Raises:
       ValueError: the file does not exist (names it).
     """
+    meta, reader = video_frames(path)
+    width, height = meta["size"]
+    frames = list(reader)
+    return np.stack(frames) if frames else np.zeros((0, height, width, 3), dtype=np.uint8)
+
+
+def video_frames(path: str | Path) -> tuple[dict, Generator[np.ndarray, None, None]]:
+    """`read_video` one frame at a time: the mp4's metadata (imageio-ffmpeg's: ``size``,
+    ``fps``, ``duration``...) and a generator of its frames, uint8 RGB (height, width, 3);
+    closing the generator stops ffmpeg.
+
+    Raises:
+      ValueError: the file does not exist (names it).
+    """
     import imageio_ffmpeg
 
     file = Path(path)
@@ -198,5 +212,12 @@ def read_video(path: str | Path) -> np.ndarray:
     reader = imageio_ffmpeg.read_frames(str(file), pix_fmt="rgb24")
     meta = next(reader)  # the first item is the metadata
     width, height = meta["size"]
-    frames = [np.frombuffer(frame, dtype=np.uint8).reshape(height, width, 3) for frame in reader]
-    return np.stack(frames) if frames else np.zeros((0, height, width, 3), dtype=np.uint8)
+
+    def frames() -> Generator[np.ndarray, None, None]:
+        try:
+            for frame in reader:
+                yield np.frombuffer(frame, dtype=np.uint8).reshape(height, width, 3)
+        finally:
+            reader.close()
+
+    return meta, frames()
