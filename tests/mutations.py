@@ -229,7 +229,7 @@ MUTATIONS = (
     ),
     _one(
         "sweep-rows-in-the-order-found", "twowheel_mj/study/sweep_store.py",
-        "ours = [k for k in order if k in first]", "ours = [k for k in first if k in wanted]",
+        "    ours = first[at[hit]]", "    ours = np.sort(first[at[hit]])",
         "tests/test_sweep.py",
     ),
     _one(
