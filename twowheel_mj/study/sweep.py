@@ -336,8 +336,10 @@ def run_sweep(
     # every grid axis is a column (speed and radius too, beside the wheel speeds they give)
     extra = sorted({name for case in cases for name, _ in case.axes} - set(CASE_COLUMNS))
     columns = (*CASE_COLUMNS, *extra, *slip.METRIC_COLUMNS, *RUN_COLUMNS, KEY_COLUMN)
-    settings = _Settings(record_every, nthread, max_batch, chunk_size, cluster, output,
-                         keep_rows, progress, on_start)  # fmt: skip
+    settings = _Settings(
+        record_every=record_every, nthread=nthread, max_batch=max_batch, chunk_size=chunk_size,
+        cluster=cluster, output=output, keep_rows=keep_rows, progress=progress, on_start=on_start,
+    )  # fmt: skip
     opened = contextlib.nullcontext()
     if output is not None:
         opened = SweepStore(
@@ -366,7 +368,7 @@ def _stored_keys(store: SweepStore, cases: Sequence[Case], keys: Sequence[str]) 
     return store.stored_keys(lambda key: _expected(cases[index[key]]) if key in index else None)
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class _Settings:
     """How `run_sweep` runs its cases and reports, its arguments as checked there."""
 
