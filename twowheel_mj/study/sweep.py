@@ -16,6 +16,7 @@ matched by `case_key`.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import math
@@ -335,21 +336,21 @@ def run_sweep(
     # every grid axis is a column (speed and radius too, beside the wheel speeds they give)
     extra = sorted({name for case in cases for name, _ in case.axes} - set(CASE_COLUMNS))
     columns = (*CASE_COLUMNS, *extra, *slip.METRIC_COLUMNS, *RUN_COLUMNS, KEY_COLUMN)
-    store = None
+    settings = _Settings(
+        record_every=record_every, nthread=nthread, max_batch=max_batch, chunk_size=chunk_size,
+        cluster=cluster, output=output, keep_rows=keep_rows, progress=progress, on_start=on_start,
+    )  # fmt: skip
+    opened = contextlib.nullcontext()
     if output is not None:
-        store = SweepStore(
+        opened = SweepStore(
             output, columns, text_columns=_text_columns(columns, cases), resume=resume
         )
-    keys = [case_key(case, record_every) for case in cases]
-    try:
+    with opened as store:  # the output's lock goes on any exit
+        keys = [case_key(case, record_every) for case in cases]
         stored = _stored_keys(store, cases, keys) if store is not None and resume else set()
         return _run_stored(
-            cases, keys, stored, store, columns, sizes, record_every, nthread, max_batch,
-            chunk_size, progress, on_start, cluster, output, keep_rows,
-        )  # fmt: skip
-    finally:
-        if store is not None:
-            store.close()  # the output's lock goes on any exit
+            cases, keys, settings, columns=columns, sizes=sizes, store=store, stored=stored
+        )
 
 
 def _expected(case: Case) -> dict[str, Any]:
@@ -367,9 +368,35 @@ def _stored_keys(store: SweepStore, cases: Sequence[Case], keys: Sequence[str]) 
     return store.stored_keys(lambda key: _expected(cases[index[key]]) if key in index else None)
 
 
-def _run_stored(cases, keys, stored, store, columns, sizes, record_every, nthread, max_batch,
-                chunk_size, progress, on_start, cluster, output, keep_rows):  # fmt: skip
-    """`run_sweep` once the output is open (and locked) and the stored keys are known."""
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class _Settings:
+    """How `run_sweep` runs its cases and reports, its arguments as checked there."""
+
+    record_every: int
+    nthread: int
+    max_batch: int
+    chunk_size: int
+    cluster: Any
+    output: str | os.PathLike[str] | None
+    keep_rows: bool
+    progress: Callable[[float, int], None] | None
+    on_start: Callable[[int, int], None] | None
+
+
+def _run_stored(
+    cases: Sequence[Case],
+    keys: Sequence[str],
+    settings: _Settings,
+    *,
+    columns: Sequence[str],
+    sizes: Sequence[float],
+    store: SweepStore | None,
+    stored: set[str],
+) -> SweepResult:
+    """`run_sweep` once the output is open (and locked) and the stored keys are known:
+    ``sizes`` each case's recording (bytes, `check_cases`), ``stored`` the keys in ``store``."""
+    record_every, nthread, max_batch = settings.record_every, settings.nthread, settings.max_batch
+    progress, cluster, output = settings.progress, settings.cluster, settings.output
     todo = [i for i, key in enumerate(keys) if key not in stored]
     rows: list[dict[str, Any] | None] = [None] * len(cases)
     failures: list[tuple[list[Case], str]] = []
@@ -377,7 +404,7 @@ def _run_stored(cases, keys, stored, store, columns, sizes, record_every, nthrea
     done = [0]
     total = sum(steps[i] for i in todo)
     chunks = [[todo[k] for k in chunk] for chunk in plan_chunks([cases[i] for i in todo],
-                                                                 chunk_size)]  # fmt: skip
+                                                                 settings.chunk_size)]  # fmt: skip
     for chunk in chunks:  # each chunk is one batch in memory: refused now, not when it runs
         check_recorded(sum(sizes[i] for i in chunk), len(chunk), what="a chunk's")
 
@@ -396,7 +423,7 @@ def _run_stored(cases, keys, stored, store, columns, sizes, record_every, nthrea
         skipped = len(cases) - len(todo)
         if store is not None:  # the table is what the output holds, read back
             written = store.finish(keys)
-            if not keep_rows:
+            if not settings.keep_rows:
                 return SweepResult(columns, (), skipped=skipped, written=written,
                                    stopped=store.stopped)  # fmt: skip
             found = store.read_rows(keys)
@@ -404,8 +431,8 @@ def _run_stored(cases, keys, stored, store, columns, sizes, record_every, nthrea
         finished = tuple(row for row in rows if row is not None)
         return SweepResult(columns, finished, skipped=skipped)
 
-    if on_start is not None:
-        on_start(len(todo), len(cases) - len(todo))
+    if settings.on_start is not None:
+        settings.on_start(len(todo), len(cases) - len(todo))
     try:
         if progress is not None and total:
             progress(0, total)
