@@ -1,13 +1,14 @@
 """Every benchmark of the project in one go, as one table of ratios and figures.
 
-Run:  python benchmarks/run_all.py [--quick] [--soak] [--show-output]
+Run:  python benchmarks/run_all.py [--quick] [--soak] [--show-output] [--only NAMES]
 
 Each benchmark runs as a subprocess, exactly as a user would run it (``python benchmarks/X.py``),
 one after the other so that they do not compete for the CPUs; this script reads their printed
 output and collects the key figures:
 
 - ``sim_speed.py``: the runner's real-time factor and its cost against bare ``mj_step`` loops;
-- ``sweep_speed.py``: the batched sweep's speed-up over the serial runner, the slip-map time;
+- ``sweep_speed.py --parts 1,4``: the batched sweep's speed-up over the serial runner, the
+  1,000-run slip map end to end and against a bare ``mujoco.rollout`` of its commands;
 - ``render_speed.py``: the frame loop's fps against a bare ``Renderer``, video fps, the mp4
   encoder's speed and frame difference (PSNR), and the wall time of ``twowheel-mj paper`` (and
   ``--quick``) against its longest video plus its figures, each alone (target 1.2x);
@@ -109,26 +110,43 @@ def parse_sweep_speed(text: str) -> list[Row]:
     speedup = _search(
         r"throughput vs serial: ([\d.]+)x \(target >= ([\d.]+)x\): (\w+)", text, "speed-up line"
     )
-    part2 = _search(
+    part2 = re.search(
         r"^part 2: slip map of (\d+) runs x ([\d.]+) s: ([\d.]+) s wall \((\d+) stopped.*?"
         r"target <= (\d+) s: (\w+)",
         text,
-        "part 2 line",
+        flags=re.MULTILINE,
     )
-    runs, seconds, wall, stopped, target, met = part2.groups()
-    return [
+    part4 = re.search(
+        r"^part 4: (\d+) runs of 10 s in .*?rolled ([\d.]+) s, stepped \(rolled=False\) "
+        r"([\d.]+) s .*?commands ([\d.]+) s .*?rolled / rollout ([\d.]+)x \(target <= 1.1x\): "
+        r"(\w+); the map end to end ([\d.]+) s",
+        text,
+        flags=re.MULTILINE,
+    )
+    rows = [
         ("batch (1 thread) / serial simulate throughput", f"{one}x", head),
         (
             "batch (all CPUs) / serial simulate throughput",
             f"{speedup.group(1)}x",
             f">= {speedup.group(2)}x: {speedup.group(3)}",
         ),
-        (
-            f"slip map, {runs} runs x {seconds} s",
-            f"{wall} s",
-            f"<= {target} s: {met}; {stopped} stopped early",
-        ),
     ]
+    if part2 is not None:
+        runs, seconds, wall, stopped, target, met = part2.groups()
+        rows.append((f"slip map, {runs} runs x {seconds} s", f"{wall} s",
+                     f"<= {target} s: {met}; {stopped} stopped early"))  # fmt: skip
+    if part4 is not None:
+        runs, rolled, stepped, bare, ratio, met, end = part4.groups()
+        rows += [
+            (f"slip map, {runs} runs of 10 s, end to end (rolled path)", f"{end} s", "<= 60 s"),
+            ("slip map run_cases + metrics / bare mujoco.rollout of its commands, all CPUs",
+             f"{ratio}x", f"{rolled} s / {bare} s; <= 1.1x: {met}"),
+            ("slip map stepped (rolled=False) / rolled", f"{float(stepped) / float(rolled):.2f}",
+             f"{stepped} s / {rolled} s"),
+        ]  # fmt: skip
+    if part2 is None and part4 is None:
+        raise Missing("part 2 or part 4 line")
+    return rows
 
 
 def parse_render_speed(text: str) -> list[Row]:
@@ -261,16 +279,24 @@ def plan(args: argparse.Namespace) -> list[tuple[str, list[str], Callable[[str],
     quick = args.quick
     jobs = [
         ("sim_speed", ["--repeats", "3"] if quick else [], parse_sim_speed),
-        ("sweep_speed", ["--quick"] if quick else [], parse_sweep_speed),
+        # parts 1 and 4: the ramped sweep against serial, the 1,000-run map against rollout
+        ("sweep_speed", ["--quick"] if quick else ["--parts", "1,4"], parse_sweep_speed),
         ("render_speed", ["--no-paper"] if quick else [], parse_render_speed),
         ("fidelity", [], parse_fidelity),
         ("closed_loop_table", [], parse_closed_loop),
         ("env_speed", ["--repeats", "3"] if quick else [], parse_env_speed),
     ]
-    if not quick:  # 156 s: the tracker against every open-loop and segment-end variant
+    if not quick:  # ~10 min: the tracker against every open-loop and segment-end variant
         jobs.append(("tracker_table", [], parse_tracker))
     if args.soak:
         jobs.append(("soak", ["--minutes", "10"] if quick else [], parse_soak))
+    if args.only is not None:
+        known = [name for name, _, _ in jobs]
+        chosen = args.only.split(",")
+        unknown = [name for name in chosen if name not in known]
+        if unknown:
+            raise ValueError(f"--only: no benchmark {unknown[0]!r} (one of {', '.join(known)})")
+        jobs = [job for job in jobs if job[0] in chosen]
     return [
         (name, [sys.executable, str(HERE / f"{name}.py"), *extra], parser)
         for name, extra, parser in jobs
@@ -360,12 +386,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--timeout", type=float, default=None, help="seconds each benchmark may run (default none)"
     )
+    parser.add_argument(
+        "--only", metavar="NAMES", help="comma-separated benchmarks to run (default: all)"
+    )
     args = parser.parse_args(argv)
     if args.timeout is not None and not args.timeout > 0:
         parser.error(f"--timeout must be > 0 s, got {args.timeout!r}")
+    try:
+        jobs = plan(args)
+    except ValueError as error:
+        parser.error(str(error))
     outcomes = []
     started = time.perf_counter()
-    for name, command, parse in plan(args):
+    for name, command, parse in jobs:
         print(f"running {name} ...", file=sys.stderr, flush=True)
         outcome = run_one(name, command, parse, args.timeout)
         print(
