@@ -40,28 +40,29 @@ PLOTS, NOTEBOOK = "twowheel_mj/paper/plots.py", "notebooks/slip_effects.ipynb"
 MUTATIONS = (
     _one(
         "fig2-physics-line-removed", PLOTS,
-        "            ax.plot(\n                run.physics.x,\n                run.physics.y,",
-        "            ax.plot(\n                [],\n                [],",
+        'physics_line(ax, run.physics.x, run.physics.y, "P", color)',
+        'physics_line(ax, [], [], "P", color)',
         "tests/test_plots.py::test_fig2_draws_each_run_and_its_closed_form",
         "tests/test_paper.py::test_fig2_draws_each_physics_run_beside_its_closed_form",
     ),
     _one(
         "fig2-plan-line-removed", PLOTS,
-        "        ax.plot(run.plan.x, run.plan.y, **KINEMATIC)", "        pass",
+        "reference = band(ax, run.plan.x, run.plan.y, color)",
+        "reference = band(ax, [], [], color)",
         "tests/test_plots.py::test_fig2_draws_each_run_and_its_closed_form",
     ),
     _one(
         "fig18-physics-lines-removed", PLOTS,
-        "points[mask, 0],\n                    points[mask, 1],",
-        "points[mask, 0][:0],\n                    points[mask, 1][:0],",
+        "physics_line(ax, points[mask, 0], points[mask, 1], name,",
+        "physics_line(ax, points[mask, 0][:0], points[mask, 1][:0], name,",
         "tests/test_plots.py::test_path_figure_draws_every_sample_and_the_plan",
         "tests/test_paper.py::test_fig14_marks_every_case_and_fig18_draws_every_sample",
     ),
     _one(
         "fig18-plan-lines-removed", PLOTS,
-        "    for points in (plan.pose, plan.left, plan.right):\n"
-        "        ax.plot(points[:, 0], points[:, 1], **KINEMATIC)",
-        "    pass",
+        "    for points in (plan.pose[:, :2], plan.left, plan.right):\n"
+        "        band(ax, points[:, 0], points[:, 1], GREY)",
+        "    for points in (plan.pose[:, :2], plan.left, plan.right):\n        pass",
         "tests/test_plots.py::test_path_figure_draws_every_sample_and_the_plan",
     ),
     _one(
@@ -225,7 +226,9 @@ MUTATIONS = (
     ),
     _one(
         "sweep-resume-forgets-stored-rows", "twowheel_mj/study/sweep_store.py",
-        "        return keys\n", "        return set(list(keys)[:1])\n", "tests/test_sweep.py",
+        "                keys.add(cells[at])\n        return keys\n",
+        "                keys.add(cells[at])\n        return set(list(keys)[:1])\n",
+        "tests/test_sweep.py",
     ),
     _one(
         "sweep-rows-in-the-order-found", "twowheel_mj/study/sweep_store.py",
@@ -272,8 +275,11 @@ def run(mutation: Mutation) -> bool | None:
         return None
     try:
         path.write_text(mutated)
+        # Serial (no xdist): under xdist, -x stops the workers with exit 2 ("interrupted"),
+        # which would read as "could not run" for a bug that was caught.
         done = subprocess.run(
-            [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *mutation.tests],
+            [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
+             "-p", "no:xdist", *mutation.tests],
             cwd=ROOT, capture_output=True, text=True,
         )  # fmt: skip
     finally:
