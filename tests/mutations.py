@@ -158,7 +158,7 @@ MUTATIONS = (
         "stepper-ramp-hold-jumps", "twowheel_mj/control/stepper.py",
         "loop.send(start + change * (i / n), accel, self._segment)",
         "loop.send(start + change, accel, self._segment)",
-        "tests/test_tracker.py::test_a_ramped_hold_ends_each_period_on_its_command",
+        "tests/test_stepper.py::test_a_ramped_hold_ends_each_period_on_its_command",
         "tests/test_tracker.py::test_a_ramped_hold_keeps_the_bowtie_corners_under_slip",
     ),
     _one(
