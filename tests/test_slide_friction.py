@@ -16,6 +16,7 @@ import pytest
 
 from twowheel_mj.analytic.segments import Program, Segment
 from twowheel_mj.cli import main
+from twowheel_mj.physics import slide_friction
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import simulate
 from twowheel_mj.physics.vehicle import Vehicle
@@ -91,22 +92,30 @@ def test_a_vehicle_reused_after_a_slide_grips_again(coulomb):
     assert trajectory.pose[-1, 0] == pytest.approx(2.0, abs=0.01)  # measured 2.0002 m
 
 
-def test_a_batch_slides_as_the_single_runs_do():
+@pytest.mark.parametrize("few_rows", [slide_friction.FEW_ROWS, 0], ids=["floats", "arrays"])
+def test_a_batch_slides_as_the_single_runs_do(few_rows, monkeypatch):
     # Bit for bit: the batch steps a sliding simulation one step at a time, as the single
-    # engine does, and judges each simulation's wheels only at its own checks.
+    # engine does, and judges each simulation's wheels only at its own checks; the batch in the
+    # slide model's few-rows float path and in its array path alike, against single runs in
+    # the float path (planted: the array path's lone-slide rule reading a wheel's own state
+    # for its partner's, or the float path's cone test on the other wheel's load: both fail).
     slippery = dataclasses.replace(VehicleParams.paper(), friction=MU)
+    # The fourth: a turn whose inner wheel saturates first (the lone-slide rule decides).
+    lone = dataclasses.replace(VehicleParams.paper(), friction=0.47)
     cases = [sweep.Case(1.0, 5.0, 2.0, slippery), sweep.Case(2.0, 2.5, 2.0, slippery),
-             sweep.Case(-1.0, 4.0, 2.0, slippery)]  # fmt: skip
+             sweep.Case(-1.0, 4.0, 2.0, slippery), sweep.Case(2.0, 5.0, 3.0, lone)]  # fmt: skip
+    alone = [simulate(case.program(), case.params, max_wheel_lift=None, profile="step",
+                      allow_saturation=True) for case in cases]  # fmt: skip
+    monkeypatch.setattr(slide_friction, "FEW_ROWS", few_rows)
     runs = sweep.run_cases(cases, nthread=2)
-    # All three slide at their staircase start (143 N m passes the 86 N m a wheel's friction
-    # holds at mu = 0.3), then at different times: the batch's per-simulation stepping is used.
+    # The first three slide at their staircase start (143 N m passes the 86 N m a wheel's
+    # friction holds at mu = 0.3); all four at different times: the batch's per-simulation
+    # stepping is used.
     assert all(run.trajectory.sliding.any() for run in runs)
-    assert len({run.trajectory.sliding.sum() for run in runs}) == 3
-    for run in runs:
-        alone = simulate(run.case.program(), run.case.params, max_wheel_lift=None,
-                         profile="step", allow_saturation=True)  # fmt: skip
-        np.testing.assert_array_equal(run.trajectory.pose, alone.pose)
-        np.testing.assert_array_equal(run.trajectory.sliding, alone.sliding)
+    assert len({run.trajectory.sliding.sum() for run in runs}) == 4
+    for run, single in zip(runs, alone, strict=True):
+        np.testing.assert_array_equal(run.trajectory.pose, single.pose)
+        np.testing.assert_array_equal(run.trajectory.sliding, single.sliding)
 
 
 def test_drive_reports_a_slide_with_exit_0(tmp_path, capsys):

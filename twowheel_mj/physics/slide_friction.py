@@ -85,6 +85,13 @@ friction (one whose friction is still on its cone slides again at the next check
 - calm: a slip of a few cm/s that circles without turning back (the paper car's (2, 5) m/s turn
   at mu = 0.47 after its staircase start) held the yaw rate 0.3% off for good."""
 
+_FIRST = np.zeros(1, dtype=np.int64)  # simulation 0, the single run's
+
+FEW_ROWS = 8
+"""Judged simulations up to which `SlideFriction.update` runs row by row in Python floats (a
+single run's every sliding step, a batch's few sliding runs) rather than in numpy arrays, whose
+forty-odd calls cost more than that many rows of floats."""
+
 GRIP_CHECKS = 10
 """Checks in a row (physics steps, while a wheel slides) below `GRIP_SPEED` before it grips:
 20 ms, so that a slip passing near zero in a spin-out does not regrip (and hop) on the way."""
@@ -177,8 +184,11 @@ class SlideFriction:
         Returns:
           (slip_x, slip_y, height): each shape (nsim, 2), world frame (m/s, m/s, m).
         """
-        if len(qpos) == 1:  # a single run's sliding steps: twice a step, in plain floats
-            return self._contact_slip_one(qpos[0], qvel[0])
+        if 0 < len(qpos) <= FEW_ROWS:  # a single run's or a few runs' sliding steps: floats
+            if len(qpos) == 1:
+                return self._contact_slip_one(qpos[0], qvel[0])
+            rows = [self._contact_slip_one(q, v) for q, v in zip(qpos, qvel, strict=True)]
+            return tuple(np.concatenate(part) for part in zip(*rows, strict=True))
         q = qpos[:, self.root_qpos + 3 : self.root_qpos + 7]
         w, x, y, z = (q[:, i : i + 1] for i in range(4))
         rot = (  # rows of the chassis rotation matrix, each (nsim, 1)
@@ -214,16 +224,17 @@ class SlideFriction:
         it is a function of qpos and qvel alone, and the force before a sliding step reads the
         state the slide update after the last step read (one `contact_slip` a sliding step
         instead of two, the same numbers)."""
+        key = () if ids is None or len(ids) == self.nsim else tuple(ids.tolist())
         last = self._fresh
         if (
             last is not None
-            and np.array_equal(last[3], ids if ids is not None else ())
+            and last[3] == key
             and np.array_equal(last[0], qpos)
             and np.array_equal(last[1], qvel)
         ):
             return last[2]
         slip = self.contact_slip(qpos, qvel)
-        self._fresh = (qpos.copy(), qvel.copy(), slip, () if ids is None else ids.copy())
+        self._fresh = (qpos.copy(), qvel.copy(), slip, key)
         return slip
 
     def _contact_slip_one(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -279,12 +290,14 @@ class SlideFriction:
           sensordata: the sensors of the step just taken, shape (nsim, nsensordata).
           among: the simulations to judge, shape (nsim,) bool; None: all.
         """
-        if self.nsim == 1 and among is None:  # a single run, every sliding step: plain floats
-            return self._update_one(step, qpos, qvel, sensordata)
+        if self.nsim == 1 and among is None:  # a single run, at every sliding step
+            return self._update_rows(_FIRST, step, qpos, qvel, sensordata)
         judged = self.enabled if among is None else self.enabled & among
         # Only the judged simulations' rows are computed: every operation is elementwise, so
         # each row's numbers are those of the whole batch's arrays.
         ids = np.flatnonzero(judged)
+        if ids.size <= FEW_ROWS:  # a single run, or a batch's few sliding runs: plain floats
+            return self._update_rows(ids, step, qpos, qvel, sensordata)
         sensors = sensordata[ids]
         normal = sensors[:, self.contact]
         t1, t2 = sensors[:, self.contact + 1], sensors[:, self.contact + 2]
@@ -326,46 +339,61 @@ class SlideFriction:
             self.events.append((int(steps[sim]), sim, int(wheel), state))
         return ids[switched.any(axis=1)]
 
-    def _update_one(self, step, qpos, qvel, sensordata) -> np.ndarray:
-        """`update` of one simulation (every simulation judged) in Python floats and bools: the
-        same comparisons on the same numbers (``x ** 2`` of a float array is ``x * x``), so the
-        same switches, state and events as the array path."""
-        if not self.enabled[0]:
-            return np.zeros(0, dtype=np.int64)
-        cone, air = self._contacts_one(sensordata[0])
-        sliding = (bool(self.sliding[0, 0]), bool(self.sliding[0, 1]))
-        busy = (cone[0] or air[0] or sliding[0], cone[1] or air[1] or sliding[1])
-        if not (busy[0] or busy[1]):
+    def _update_rows(self, ids, step, qpos, qvel, sensordata) -> np.ndarray:
+        """`update` of the judged simulations ``ids`` (at most `FEW_ROWS`) in Python floats and
+        bools, row by row: the same comparisons on the same numbers (``x ** 2`` of a float
+        array is ``x * x``), so the same switches and events as the array path. A row none of
+        whose wheels is busy (sliding, on its cone or off the floor) is left as it is: its slip
+        is read only once a wheel slides, and the check that starts a slide writes it."""
+        judged = []
+        for sim in ids.tolist():
+            if not self.enabled[sim]:
+                continue
+            cone, air = self._contacts_one(sensordata[sim], sim)
+            sliding = (bool(self.sliding[sim, 0]), bool(self.sliding[sim, 1]))
+            busy = (cone[0] or air[0] or sliding[0], cone[1] or air[1] or sliding[1])
+            if busy[0] or busy[1]:
+                judged.append((sim, cone, air, sliding, busy))
+        if not judged:
             return np.zeros(0, dtype=np.int64)  # every wheel grips with room: nothing to judge
-        slip = self._slip_of(qpos, qvel)
-        slip_x, slip_y = slip[0][0].tolist(), slip[1][0].tolist()
-        calm, last = self.calm[0].tolist(), self.last_slip[0].tolist()
-        switched = []
-        for k in (0, 1):
-            sx, sy = slip_x[k], slip_y[k]
-            speed = math.sqrt(sx * sx + sy * sy)
-            start = (not sliding[k] and (cone[k] or air[k]) and speed > SLIDE_SPEED
-                     and (busy[1 - k] or speed > LONE_SLIDE_SPEED))  # fmt: skip
-            calm[k] = calm[k] + 1 if sliding[k] and speed < GRIP_SPEED else 0
-            turned = sx * last[k][0] + sy * last[k][1] < 0.0
-            last[k] = [sx, sy]
-            stop = sliding[k] and (calm[k] >= GRIP_CHECKS or turned)
-            switched.append(start or stop)
-        self.calm[0] = calm
-        self.last_slip[0] = last
-        if not (switched[0] or switched[1]):
-            return np.zeros(0, dtype=np.int64)
-        step = int(np.broadcast_to(step, (1,))[0])
-        for wheel in (0, 1):
-            if switched[wheel]:
-                state = not sliding[wheel]
-                self.sliding[0, wheel] = state
-                self.calm[0, wheel] = 0
-                self.models[0].geom_condim[self.geoms[wheel]] = (
-                    1 if state else self.grip_condim[wheel]
-                )
-                self.events.append((step, 0, wheel, state))
-        return np.zeros(1, dtype=np.int64)
+        if len(judged) == self.nsim:
+            slips = self._slip_of(qpos, qvel)
+        else:
+            busy = np.array([row[0] for row in judged])
+            slips = self._slip_of(qpos[busy], qvel[busy], busy)
+        slips_x, slips_y = slips[0].tolist(), slips[1].tolist()
+        switched_sims = []
+        for (sim, cone, air, sliding, busy), slip_x, slip_y in zip(
+            judged, slips_x, slips_y, strict=True
+        ):
+            calm, last = self.calm[sim].tolist(), self.last_slip[sim].tolist()
+            switched = []
+            for k in (0, 1):
+                sx, sy = slip_x[k], slip_y[k]
+                speed = math.sqrt(sx * sx + sy * sy)
+                start = (not sliding[k] and (cone[k] or air[k]) and speed > SLIDE_SPEED
+                         and (busy[1 - k] or speed > LONE_SLIDE_SPEED))  # fmt: skip
+                calm[k] = calm[k] + 1 if sliding[k] and speed < GRIP_SPEED else 0
+                turned = sx * last[k][0] + sy * last[k][1] < 0.0
+                last[k] = [sx, sy]
+                stop = sliding[k] and (calm[k] >= GRIP_CHECKS or turned)
+                switched.append(start or stop)
+            self.calm[sim] = calm
+            self.last_slip[sim] = last
+            if not (switched[0] or switched[1]):
+                continue
+            at = int(np.broadcast_to(step, (self.nsim,))[sim])
+            for wheel in (0, 1):
+                if switched[wheel]:
+                    state = not sliding[wheel]
+                    self.sliding[sim, wheel] = state
+                    self.calm[sim, wheel] = 0
+                    self.models[sim].geom_condim[self.geoms[wheel]] = (
+                        1 if state else self.grip_condim[wheel]
+                    )
+                    self.events.append((at, sim, wheel, state))
+            switched_sims.append(sim)
+        return np.array(switched_sims, dtype=np.int64)
 
     def judges(self, row: np.ndarray) -> bool:
         """Whether `update` of a single run (simulation 0) would judge anything on its sensors
@@ -378,12 +406,14 @@ class SlideFriction:
         (cone_left, cone_right), (air_left, air_right) = self._contacts_one(row)
         return cone_left or cone_right or air_left or air_right
 
-    def _contacts_one(self, row: np.ndarray) -> tuple[tuple[bool, bool], tuple[bool, bool]]:
-        """Each wheel of simulation 0 on its friction cone, and off the floor, read from its
-        sensors ``row`` (nsensordata,) in plain floats: `update`'s ``on_cone`` and
+    def _contacts_one(
+        self, row: np.ndarray, sim: int = 0
+    ) -> tuple[tuple[bool, bool], tuple[bool, bool]]:
+        """Each wheel of simulation ``sim`` on its friction cone, and off the floor, read from
+        its sensors ``row`` (nsensordata,) in plain floats: `update`'s ``on_cone`` and
         ``airborne`` (``((1 - ON_CONE) mu N) ** 2`` is ``c * c``)."""
         n0, a0, b0, n1, a1, b1 = row[self._cone_rows].tolist()
-        share = (1 - ON_CONE) * float(self.mu[0, 0])
+        share = (1 - ON_CONE) * float(self.mu[sim, 0])
         c0, c1 = share * n0, share * n1
         return (a0 * a0 + b0 * b0 >= c0 * c0, a1 * a1 + b1 * b1 >= c1 * c1), (n0 <= 0.0, n1 <= 0.0)
 
@@ -399,10 +429,10 @@ class SlideFriction:
         about the wheel's centre of mass), for the simulations ``ids`` whose rows ``qpos``,
         ``qvel`` and ``sensordata`` are (None: all nsim)."""
         sx, sy, height = self._slip_of(qpos, qvel, ids)
-        rows = slice(None) if ids is None else ids
+        sliding, mu = (self.sliding, self.mu) if ids is None else (self.sliding[ids], self.mu[ids])
         speed = np.sqrt(sx * sx + sy * sy)
         normal = np.maximum(sensordata[:, self.contact], 0.0)
-        scale = np.where(self.sliding[rows] & (speed > 0.0), self.mu[rows] * normal, 0.0)
+        scale = np.where(sliding & (speed > 0.0), mu * normal, 0.0)
         scale = scale / np.where(speed > 0.0, speed, 1.0)
         fx, fy = -scale * sx, -scale * sy
         out = np.zeros((len(sx), 2, 6))
