@@ -25,7 +25,9 @@ off the floor (it lands sliding); beside a wheel that still grips with room, onl
 passes `LONE_SLIDE_SPEED`. It grips again when its slip turns back, or has stayed below
 `GRIP_SPEED` for `GRIP_CHECKS` checks. The same arithmetic serves one simulation or a batch: all
 arrays have a leading simulation axis, and each element is computed with the same elementwise
-operations in both (so a batch equals the single runs bit for bit).
+operations in both (so a batch equals the single runs bit for bit); up to `FEW_ROWS` simulations
+(a single run, a batch's sliding few) are judged in Python floats, the same operations in the
+same order.
 """
 
 from __future__ import annotations
