@@ -8,6 +8,7 @@ there left byte for byte as they were. The sweeps drive 0.2 s (3 cases: well und
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -136,6 +137,27 @@ def test_the_lock_is_held_for_the_whole_sweep(tmp_path, capfd, monkeypatch):
     status, _, err = run([*argv, "--chunk-size", "1", "-o", out], capfd)
     assert status == 0, err
     assert seen and "is being written by another process" in seen[0], seen
+
+
+def test_the_lock_outlives_the_first_of_two_blocks_that_end_out_of_order(tmp_path):
+    """Two holders of one output in one process (a store made inside another's life) may end in
+    any order: the file stays locked against other processes until the last ends (planted:
+    the first block made releasing it, KeyError at the second's end, the lock gone early)."""
+    from twowheel_mj.utils.outputs import locked
+
+    out = tmp_path / "o.csv"
+    first, second = contextlib.ExitStack(), contextlib.ExitStack()
+    first.enter_context(locked(out))
+    second.enter_context(locked(out))
+    first.close()  # the one made first ends first
+    probe = subprocess.run(
+        [sys.executable, "-c", HOLDER.replace("time.sleep(60)", "pass"), str(out)],
+        capture_output=True, text=True,
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])},
+    )  # fmt: skip
+    assert "is being written by another process" in probe.stderr, probe.stderr
+    second.close()
+    assert not outputs._HELD and list(tmp_path.iterdir()) == []  # let go, no lock file left
 
 
 # --- an output over an input or another output ----------------------------------------------

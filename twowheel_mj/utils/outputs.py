@@ -217,8 +217,9 @@ def check_distinct(
             seen.append((kind, option, os.fspath(path), identity))
 
 
-_HELD: dict[str, int] = {}
-"""Locks this process holds: resolved output -> how many `locked` blocks hold it."""
+_HELD: dict[str, list] = {}
+"""Locks this process holds: resolved output -> [how many `locked` blocks hold it, the lock
+file's descriptor (or None), the lock file]; the last block to let go releases it."""
 
 
 def _lock_name(target: Path) -> Path:
@@ -245,13 +246,28 @@ def locked(path: str | os.PathLike[str], *, what: str = "output file") -> Iterat
     """
     target = resolve_output(path, what=what)
     key = os.path.abspath(target)
-    if key in _HELD:
-        _HELD[key] += 1
-        try:
-            yield target
-        finally:
-            _HELD[key] -= 1
-        return
+    entry = _HELD.get(key)
+    if entry is None:
+        entry = _HELD[key] = [0, *_take_lock(target, path, what)]
+    entry[0] += 1
+    try:
+        yield target
+    finally:
+        # Blocks may end in any order (a store closed after the one made before it): the
+        # lock is released when the last of them ends, not when the first one made does.
+        entry[0] -= 1
+        if entry[0] == 0:
+            del _HELD[key]
+            handle, lock = entry[1], entry[2]
+            if handle is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(lock)
+                os.close(handle)
+
+
+def _take_lock(target: Path, path, what: str) -> tuple[int | None, Path]:
+    """The write lock of ``target``: (its lock file's descriptor, or None where no lock is
+    possible, the lock file), or OutputError naming the process that holds it."""
     lock = _lock_name(target)
     handle = None
     for _ in range(10):  # the holder removes the file as it lets go: lock the one in place
@@ -288,15 +304,7 @@ def locked(path: str | os.PathLike[str], *, what: str = "output file") -> Iterat
         with contextlib.suppress(OSError):  # a full disk: the lock holds, unnamed
             os.ftruncate(handle, 0)
             os.pwrite(handle, f"pid {os.getpid()}, since {stamp}: {command[:160]}".encode(), 0)
-    _HELD[key] = 1
-    try:
-        yield target
-    finally:
-        del _HELD[key]
-        if handle is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(lock)
-            os.close(handle)
+    return handle, lock
 
 
 def check_output_folder(path: str | os.PathLike[str], *, what: str = "output folder") -> Path:
