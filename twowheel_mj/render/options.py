@@ -35,9 +35,9 @@ MIN_SPEED, MAX_SPEED = 1e-3, 1e4
 class VideoOptions:
     """How a run becomes a video.
 
-    The defaults render a 60 s run as 300 frames in about 35 s on a 2-core CPU with Mesa
-    llvmpipe (measured: ``twowheel-mj path bowtie --video b.mp4``, a 67 s run, 337 frames, 37 s
-    wall; ~10 frames/s in ``benchmarks/render_speed.py``).
+    The defaults render a 60 s run as 300 frames in about 25 s on a 2-core CPU with Mesa
+    llvmpipe (measured: ``twowheel-mj path bowtie --video b.mp4``, a 72 s run, 362 frames: the
+    whole command 27.5 s wall, at load 0.8; the render alone 28.7 s in a second run).
 
     Attributes:
       width: frame width (px), even, at most the framebuffer's 1920 (models/scene.xml).
