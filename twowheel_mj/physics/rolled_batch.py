@@ -27,10 +27,11 @@ What a chunk cannot do in C, it does the stepped way, each simulation deciding f
 Every other simulation keeps its rolled chunk. Where the time goes, on a tenth of the slip map
 (100 runs of 10 s in one batch, 45 of which slide) under
 ``python -m cProfile -s tottime benchmarks/sweep_speed.py --parts 4 --quick --no-baselines``
-(19.2 s in all, load 5.5-5.7): the rollout 8.1 s; the chunks' own Python (controls, records,
-slide probe) 0.2 s; the stepped way 6.0 s (one ``Batch.step`` call and a slide update per
-physics step while any run of the batch slides: 3,369 calls, 3.2 s of them in C); compiling and
-copying the models 0.9 s; the rest mostly the metrics.
+(6.3 s in all, load 1.0-1.1, 2026-12-17): the rollout 2.45 s; the chunks' own Python (controls,
+records, slide probe) 0.2 s; the stepped way 2.8 s (one ``Batch.step`` call per physics step
+while any run of the batch slides, and a slide update after it: 3,369 calls, 0.84 s of them in
+C; the updates 1.2 s); compiling and copying the models 0.1 s (they are built without the scene's
+textures); the metrics 0.4 s.
 """
 
 from __future__ import annotations
