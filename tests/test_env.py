@@ -217,6 +217,9 @@ def test_indoor_robot_on_a_scaled_program():
             environment.reset()
 
 
+# RescaleAction, given Python floats as users give them, builds its float32 box from float64
+# bounds and gymnasium warns about its own cast; nothing of ours is lowered.
+@pytest.mark.filterwarnings("ignore:.*precision lowered by casting to float32")
 def test_rescaled_actions_at_the_edge_are_accepted():
     """``RescaleAction`` maps 1.0 to high * (1 + ulp): the edge, not outside the box, even in
     strict mode."""
