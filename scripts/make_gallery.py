@@ -1,7 +1,7 @@
 """Regenerate docs/gallery.md: run `twowheel-mj paper` and write its figures and a frame of each
 video into docs/figures/gallery/.
 
-    python scripts/make_gallery.py              # runs the paper job (about 2 minutes)
+    python scripts/make_gallery.py              # runs the paper job (about a minute)
     python scripts/make_gallery.py --from results   # from a paper job's output folder
 """
 

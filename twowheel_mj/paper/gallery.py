@@ -113,8 +113,8 @@ def write_gallery(
         "Every figure `twowheel-mj paper` writes, and a frame of each video it renders, as the "
         "job wrote them (figures scaled to "
         f"{GALLERY_WIDTH} px wide; the job's own PNGs are 300 dpi, with an SVG beside each). "
-        "Regenerate with `python scripts/make_gallery.py` (runs the paper job, about 2 "
-        "minutes, then rewrites this page and `docs/figures/gallery/`).",
+        "Regenerate with `python scripts/make_gallery.py` (runs the paper job, about a "
+        "minute, then rewrites this page and `docs/figures/gallery/`).",
         "",
         "## Figures",
         "",
