@@ -381,3 +381,36 @@ def test_every_kind_of_figure_is_print_ready(runs, bowtie_run, tmp_path):
     png = plots.save(figures["p"], tmp_path / "p.png")  # the smallest of them (about 2 s)
     for name, figure in figures.items():
         assert check_print_ready(figure, png if name == "p" else None) > 0, name
+
+
+def test_the_svg_is_drawn_with_the_pngs_layout_and_the_layout_engine_stays(tmp_path):
+    """`save` draws the SVG with the layout the PNG's drawing computed (the axes' corner where a
+    PNG alone puts it, in points), and leaves the figure's constrained layout in place for its
+    next drawing (planted: the layout computed again for the SVG, its axes then 0.3 pt off; the
+    engine left at 'none')."""
+    import io
+    import re
+
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    from twowheel_mj.paper import figure_parts
+
+    def made():
+        figure = figure_parts.new_figure(4.0, 3.0)
+        ax = figure.add_subplot()
+        figure_parts.style_axes(ax, xlabel="x (m)", ylabel="y (m)", title="a title")
+        ax.plot([0.0, 1.0], [0.0, 100.0])
+        figure_parts.caption(figure, "A caption long enough to wrap onto a second line. " * 2)
+        return figure, ax
+
+    saved, _ = made()
+    figure_parts.save(saved, tmp_path / "f.png")
+    assert isinstance(saved.get_layout_engine(), ConstrainedLayoutEngine)
+    alone, ax = made()
+    alone.savefig(io.BytesIO(), format="png", dpi=figure_parts.DPI)
+    box = ax.get_position()  # as a PNG's drawing lays it out
+    width, height = alone.get_size_inches() * 72.0  # SVG units: points, y down
+    x, y = box.x0 * width, height - box.y0 * height
+    svg = (tmp_path / "f.svg").read_text()
+    starts = [(float(a), float(b)) for a, b in re.findall(r"M ([\d.]+) ([\d.]+)", svg)]
+    assert any(abs(a - x) < 1e-4 and abs(b - y) < 1e-4 for a, b in starts), (x, y)
