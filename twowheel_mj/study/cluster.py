@@ -278,7 +278,10 @@ def run_chunks(
             if future.status == "cancelled" and client.status != "running":
                 raise ClusterError(f"lost the Dask scheduler (the client is {client.status})")
             if future.status == "finished":
-                result = future.result()
+                try:  # the rows come from the worker through the scheduler's connections
+                    result = future.result()
+                except OSError as error:  # CommClosedError: the scheduler went meanwhile
+                    raise ClusterError(f"lost the Dask scheduler ({_error_text(error)})") from None
                 future.release()
                 on_result(index, result)
             else:
