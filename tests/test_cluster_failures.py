@@ -177,23 +177,18 @@ def test_sigterm_during_a_sweep_on_a_local_cluster_exits_143(tmp_path, capfd, mo
     assert 1 <= kept < 3 and f"holds the {kept} finished rows of 3" in err, err
 
 
-def test_rows_lost_on_their_way_back_are_a_lost_scheduler():
+@pytest.mark.parametrize("loss", ["closed", "cancelled"])
+def test_rows_lost_on_their_way_back_are_a_lost_scheduler(loss):
     """A chunk that finished but whose rows cannot be fetched (the scheduler killed between
-    the two: ``gather`` raises CommClosedError) is the lost scheduler's one line, not the
-    connection's (planted: the result read unguarded; the CLI then said 'error: in <TCP
-    (closed) ConnectionPool.gather ...>' with exit 2, as a full CI run once did)."""
+    the two: ``gather`` raises CommClosedError, or the client's reconnect cancelled every
+    future) is the lost scheduler's one line, not the connection's (planted: the result read
+    unguarded; the CLI then said 'error: in <TCP (closed) ConnectionPool.gather ...>' with exit
+    2, as a full CI run once did)."""
+    import concurrent.futures
+
     from distributed.comm.core import CommClosedError
 
     from twowheel_mj.study import cluster as dask_cluster
-
-    class Gone:
-        status = "finished"
-
-        def add_done_callback(self, callback):
-            callback(self)
-
-        def result(self):
-            raise CommClosedError("in <TCP (closed) ConnectionPool.gather>: reset by peer")
 
     class Client:
         status = "running"
@@ -207,8 +202,22 @@ def test_rows_lost_on_their_way_back_are_a_lost_scheduler():
         def cancel(self, futures):
             pass
 
+    client = Client()
+
+    class Gone:
+        status = "finished"
+
+        def add_done_callback(self, callback):
+            callback(self)
+
+        def result(self):
+            if loss == "closed":
+                raise CommClosedError("in <TCP (closed) ConnectionPool.gather>: reset by peer")
+            client.status = "connecting"
+            raise concurrent.futures.CancelledError()
+
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(dask_cluster, "check_workers", lambda client, joined: None)
         with pytest.raises(dask_cluster.ClusterError, match="^lost the Dask scheduler"):
-            dask_cluster.run_chunks(Client(), print, [(1,)], on_result=lambda i, r: None,
+            dask_cluster.run_chunks(client, print, [(1,)], on_result=lambda i, r: None,
                                     on_failure=lambda failure: None)  # fmt: skip

@@ -419,14 +419,19 @@ def test_the_legend_keys_each_segment_colour(square_frames, small_square):
 def test_the_floors_reflection_is_drawn_only_when_asked(gl, vehicle, drive):
     """`VideoOptions.reflection` (off by default) draws the floor's mirror image of the vehicle
     below it in the chase view, and changes nothing above the vehicle (planted: the option not
-    passed to the scene's flag, the two frames identical)."""
+    passed to the scene's flag, the two frames identical; the flag reversed, which the frames
+    alone cannot tell: the scene's flag is checked)."""
     _, trajectory = drive
     off = VideoOptions(width=320, height=240, camera="chase", trails=False, overlay=False,
                        ghost=False)  # fmt: skip
     assert off.reflection is False
+    import mujoco
+
     frames = []
     for options in (off, dataclasses.replace(off, reflection=True)):
         with VideoRenderer(trajectory, vehicle, options=options) as renderer:
+            flags = renderer._renderer.scene.flags  # the scene the frames are drawn from
+            assert flags[mujoco.mjtRndFlag.mjRND_REFLECTION] == options.reflection
             frames.append(renderer.frame(1.0).astype(int))
     plain, mirrored = frames
     rows, _ = np.nonzero(np.abs(mirrored - plain).sum(axis=2) > 15)

@@ -18,7 +18,6 @@ Figures are ``matplotlib.figure.Figure`` on the Agg canvas (no pyplot, no global
 
 from __future__ import annotations
 
-import contextlib
 import io
 import textwrap
 from pathlib import Path
@@ -146,10 +145,11 @@ def save(figure: Figure, path: str | Path, *, draft: bool = False) -> Path:
             # The SVG keeps the layout the PNG's drawing computed (within 0.5 pt of the one
             # it would compute at its own 72 dpi): constrained layout is a third of a figure's
             # drawing time. `paper --no-video` 48.9 -> 43.6 s, the PNGs byte for byte the same.
-            with contextlib.suppress(RuntimeError):  # a colorbar pins the engine: keep it
+            if engine is not None:
                 figure.set_layout_engine("none")
     finally:
-        figure.set_layout_engine(engine)
+        if engine is not None:
+            figure.set_layout_engine(engine)
     if draft:
         path.with_suffix(".svg").unlink(missing_ok=True)
     return path

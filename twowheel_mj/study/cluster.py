@@ -25,6 +25,7 @@ cluster is asked for.
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import logging
 import queue
@@ -282,6 +283,12 @@ def run_chunks(
                     result = future.result()
                 except OSError as error:  # CommClosedError: the scheduler went meanwhile
                     raise ClusterError(f"lost the Dask scheduler ({_error_text(error)})") from None
+                except concurrent.futures.CancelledError:  # a reconnect cancelled every future
+                    if client.status == "running":
+                        raise
+                    raise ClusterError(
+                        f"lost the Dask scheduler (the client is {client.status})"
+                    ) from None
                 future.release()
                 on_result(index, result)
             else:
