@@ -138,9 +138,6 @@ def scaled_builtin(name: str, params: VehicleParams) -> Program:
     return scaled(program, params.half_width, min(1.0, limit / (3.0 * fastest)))
 
 
-_PI, _TWO_PI = math.pi, 2.0 * math.pi
-
-
 def _wrap(angle: float) -> float:
     """``angle`` (rad) wrapped to (-pi, pi]."""
     return math.pi - (math.pi - angle) % (2.0 * math.pi)
@@ -493,7 +490,7 @@ class TrackEnv(gymnasium.Env):
         r = self._wheel_radius
         w_left, w_right = state[7] * r, state[8] * r
         v_ref, omega_ref = self._ref_twist_rows[k]
-        heading = _PI - (_PI - (rtheta - theta)) % _TWO_PI  # `_wrap`, inline
+        heading = _wrap(rtheta - theta)
         observation = np.array(
             [
                 c * dx + s * dy,

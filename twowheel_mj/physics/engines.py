@@ -166,12 +166,8 @@ class SingleEngine:
             mujoco.mj_step(model, data, nstep=nstep)
             self.steps_run += nstep
             return
-        if not (slide.sliding[0, 0] or slide.sliding[0, 1]):  # gripping: in C, then one check
-            mujoco.mj_step(model, data, nstep=nstep)
-            self.steps_run += nstep
-            if slide.judges(self.sensordata):
-                slide.update(self.steps_run, data.qpos[None], data.qvel[None],
-                             self.sensordata[None])  # fmt: skip
+        if not (slide.sliding[0, 0] or slide.sliding[0, 1]):
+            self._step_gripping(nstep)
             return
         qpos, qvel, wheels = data.qpos[None], data.qvel[None], slide.bodies
         motors, command = slide.motors, data.ctrl[slide.motors].copy()
@@ -221,11 +217,16 @@ class SingleEngine:
         if slide is None or slide.sliding[0, 0] or slide.sliding[0, 1]:
             self.step(nstep)
             return self.sensordata.tolist()
-        mujoco.mj_step(self.model, self.data, nstep=nstep)  # `step` while every wheel grips
+        return self._step_gripping(nstep)
+
+    def _step_gripping(self, nstep: int) -> list[float]:
+        """`step` while every wheel grips: ``nstep`` steps in C, then one slide check on the
+        sensors, which it returns as Python floats."""
+        data, slide = self.data, self.slide
+        mujoco.mj_step(self.model, data, nstep=nstep)
         self.steps_run += nstep
         values = self.sensordata.tolist()
         if slide.judges(values):
-            data = self.data
             slide.update(self.steps_run, data.qpos[None], data.qvel[None], self.sensordata[None])
         return values
 

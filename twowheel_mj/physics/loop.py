@@ -160,13 +160,8 @@ class Loop:
             self.check()
             return engine.sensordata.tolist()
         values = engine.step_and_read(nstep)
-        self.step = step = step + nstep
-        rows = self.rows  # `sample`, whose check of this one row is `fine` on the floats below
-        if rows.n == len(rows.data):
-            rows.grow()
-        rows.data[rows.n] = engine.sensordata
-        rows.n += 1
-        self.steps.append(step)
+        self.step += nstep
+        self._record()  # `sample`, whose check of this one row is `fine` on the floats below
         if not engine.fine(values):
             self._unchecked = 1
             self.check()
@@ -174,15 +169,19 @@ class Loop:
 
     def sample(self) -> None:
         """Record the sensors now; check the unchecked samples once a block is full."""
+        self._record()
+        self._unchecked += 1
+        if self._unchecked >= self.engine.check_every:
+            self.check()
+
+    def _record(self) -> None:
+        """Append the sensors now and the step they follow to the recording."""
         rows = self.rows
         if rows.n == len(rows.data):
             rows.grow()
         rows.data[rows.n] = self.engine.sensordata
         rows.n += 1
         self.steps.append(self.step)
-        self._unchecked += 1
-        if self._unchecked >= self.engine.check_every:
-            self.check()
 
     def check(self) -> None:
         """Check the samples not yet checked (a `SingleEngine` raises on a fault)."""
