@@ -1119,7 +1119,9 @@ def test_sigint_during_a_real_sweep_exits_130_and_keeps_only_complete_rows(tmp_p
         "twowheel_mj",
         "sweep",
         "--grid",
-        "v_left=0.5:1:40",
+        # enough runs that the sweep is still running when the signal lands (40 finished
+        # first once the slide model stepped in C)
+        "v_left=0.5:1:400",
         "--grid",
         "v_right=1",
         "--duration",

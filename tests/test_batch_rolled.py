@@ -8,6 +8,11 @@ which a slide starts go on the stepped way from their last clean sample), runs t
 a chunk (found in the rolled samples under the soft contact, by the stepped way under the
 Coulomb model, whose lifted wheel lands sliding first) and, at the engine, a run in which MuJoCo
 warns inside a chunk (the same sample, status and message).
+
+Each test runs twice: with the slide model's loop in C (`twowheel_mj.physics.slide_native`: a
+chunk of every run stepped as the stepped loop steps it) and in Python (``mujoco.batch``'s
+rollout, slides stepped from their last clean sample); the reference is the stepped batch of the
+Python loop in both.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import numpy as np
 import pytest
 
 from twowheel_mj.analytic.segments import Program, Segment
-from twowheel_mj.physics import loop, rolled_batch
+from twowheel_mj.physics import loop, rolled_batch, slide_native
 from twowheel_mj.physics.engines import BatchEngine
 from twowheel_mj.physics.loop import Recording
 from twowheel_mj.physics.params import VehicleParams
@@ -61,19 +66,40 @@ def cases() -> list[sweep.Case]:
     ]
 
 
+def python_loop(monkeypatch) -> None:
+    """The engines built after this step the slide model in Python (no C loop)."""
+    monkeypatch.setattr(slide_native, "library", lambda: None)
+
+
+@pytest.fixture(params=["C", "Python"])
+def slide_loop(request, monkeypatch) -> str:
+    """Each test once with the slide model's loop in C, once in Python."""
+    if request.param == "Python":
+        python_loop(monkeypatch)
+    elif slide_native.library() is None:
+        pytest.skip("the C slide loop did not build here (no C compiler?)")
+    return request.param
+
+
 @pytest.fixture(scope="module")
 def stepped(cases):
     runs = {}
-    return lambda every: runs.setdefault(
-        every, batch.run_cases(cases, nthread=2, rolled=False, record_every=every)
-    )
+
+    def reference(every: int):
+        if every not in runs:
+            with pytest.MonkeyPatch.context() as patch:
+                python_loop(patch)
+                runs[every] = batch.run_cases(cases, nthread=2, rolled=False, record_every=every)
+        return runs[every]
+
+    return reference
 
 
 @pytest.mark.parametrize(
     ("chunk_steps", "record_every"), [(rolled_batch.BATCH_CHUNK_STEPS, 5), (40, 7)]
 )
 def test_a_rolled_batch_equals_the_stepped_one(
-    monkeypatch, cases, stepped, chunk_steps, record_every
+    monkeypatch, cases, stepped, chunk_steps, record_every, slide_loop
 ):
     # 40 steps: many chunks, slides starting and flips found in chunks that began clean; every
     # 7 steps, the staircase's 25-step pieces end between samples (slides judged there too).
@@ -96,6 +122,16 @@ def test_a_rolled_batch_equals_the_stepped_one(
     def chunked(engine, schedule, **kwargs):
         return run(engine, schedule, **kwargs, chunk_steps=chunk_steps)
 
+    def counting_native(self, ids, *args):
+        calls["native"] += 1
+        alive = self.engine.alive[ids].copy()
+        joins = native(self, ids, *args)
+        calls["native_flip"] += int(np.sum(alive & ~self.engine.alive[ids]))
+        return joins
+
+    calls.update(native=0, native_flip=0)
+    native = rolled_batch._BatchRunner._native
+    monkeypatch.setattr(rolled_batch._BatchRunner, "_native", counting_native)
     monkeypatch.setattr(rolled_batch._BatchRunner, "_rolled", counting_rolled)
     monkeypatch.setattr(rolled_batch._BatchRunner, "_stepped", counting_stepped)
     monkeypatch.setattr(batch, "run_batch_schedule", chunked)
@@ -104,13 +140,18 @@ def test_a_rolled_batch_equals_the_stepped_one(
     # are judged elsewhere, land sliding and it rides the turn out).
     assert stepped[3].status == "flipped" and (record_every != 5 or stepped[2].status == "flipped")
     assert stepped[1].trajectory.sliding.any() and stepped[6].trajectory.sliding.any()
-    # Both ways ran: chunks rolled out, a soft-contact flip found in a rolled chunk, simulations
-    # gone on the stepped way from a clean sample inside a chunk.
-    assert calls["rolled"] >= 2 and calls["rolled_flip"] >= 1 and calls["joined"] >= 1
+    if slide_loop == "Python":
+        # Both ways ran: chunks rolled out, a soft-contact flip found in a rolled chunk,
+        # simulations gone on the stepped way from a clean sample inside a chunk.
+        assert calls["rolled"] >= 2 and calls["rolled_flip"] >= 1 and calls["joined"] >= 1
+    else:  # every chunk in C, the flips found in its samples, nothing rolled in vain
+        assert calls["native"] >= 2 and calls["native_flip"] >= 1 and calls["rolled"] == 0
     assert_same_runs(stepped, rolled_out)
 
 
-def test_a_warning_inside_a_chunk_stops_that_run_at_the_same_sample_with_the_same_message():
+def test_a_warning_inside_a_chunk_stops_that_run_at_the_same_sample_with_the_same_message(
+    slide_loop,
+):
     # Three simulations; the second gets a NaN command from step 630 (1.26 s, inside a chunk):
     # MuJoCo counts BADCTRL there, the chunk is rolled back for that run and stepped, and the
     # batch stops it at the next sample, as the stepped batch does (step 635, whose row holds
@@ -138,7 +179,7 @@ def test_a_warning_inside_a_chunk_stops_that_run_at_the_same_sample_with_the_sam
     np.testing.assert_array_equal(recording.sensors[:count, 1], reference.sensors[:count, 1])
 
 
-def test_a_slide_starting_between_samples_during_a_ramp_equals_the_stepped_batch():
+def test_a_slide_starting_between_samples_during_a_ramp_equals_the_stepped_batch(slide_loop):
     # test_rolled's ramp into twice the slide limit at R = 2L (the paper car at mu = 0.3): the
     # ramp profile is a piece per physics step, and the wheels let go during it, judged after a
     # one-step piece between samples; beside it the same turn at a third of the speeds, which

@@ -17,6 +17,7 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from twowheel_mj.analytic import kinematics
+from twowheel_mj.physics import slide_native
 from twowheel_mj.physics.faults import (
     CHECK_BLOCK,
     MAX_WHEEL_LIFT,
@@ -74,8 +75,12 @@ class SingleEngine:
         self.active = True
         self.steps_run = 0
         self.slide = None
+        self._native = None  # the sliding steps' loop in C, where it builds
         if vehicle.params.slide_model == "coulomb":
             self.slide = SlideFriction(vehicle, [self.model])
+            lib = slide_native.library()
+            if lib is not None:
+                self._native = slide_native.NativeSlide(self.slide, lib)
         self._probe = None
 
     def settle(self, pose0: tuple[float, float, float]) -> None:
@@ -168,6 +173,10 @@ class SingleEngine:
             return
         if not (slide.sliding[0, 0] or slide.sliding[0, 1]):
             self._step_gripping(nstep)
+            return
+        if self._native is not None:  # the loop below, in C
+            self._native.step(model, data, nstep, self.steps_run)
+            self.steps_run += nstep
             return
         qpos, qvel, wheels = data.qpos[None], data.qvel[None], slide.bodies
         motors, command = slide.motors, data.ctrl[slide.motors].copy()
@@ -270,6 +279,10 @@ class BatchEngine:
             seen: set[int] = set()
             models = [copy.copy(m) if id(m) in seen else seen.add(id(m)) or m for m in models]
             self.slide = SlideFriction(first, models, enabled=coulomb)
+        self.native = None
+        """The slide model's steps in C (`slide_native.NativeBatch`), where it builds."""
+        if self.slide is not None and (lib := slide_native.library()) is not None:
+            self.native = slide_native.NativeBatch(self.slide, lib, first.model, nthread)
         self.batch.set_models(models)
         self._qpos, self._qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
         self._xfrc = self.batch.bind("xfrc_applied")
@@ -373,6 +386,15 @@ class BatchEngine:
         slide, end = self.slide, (self._step + nstep) * self._dt
         if slide is None:
             self._call(self.batch.step, end, nstep=nstep)
+        elif self.native is not None:  # each live simulation as below, in C
+            live = np.flatnonzero(self.alive)
+            before = len(slide.events)
+            ctrl = self._ctrl[live][:, slide.motors]
+            errors = self.native.step(live, self.batch, self.sensordata, ctrl, nstep, self._step)
+            for sim, message in errors.items():
+                self._stop([sim], "error", end, message)
+            if len(slide.events) > before:
+                self.batch.set_models(slide.models)
         else:
             left = np.full(self.nsim, nstep)
             command = self._ctrl[:, slide.motors].copy()

@@ -1,4 +1,11 @@
-"""A batch's open-loop `Schedule` stepped in C: ``mujoco.batch.Batch.rollout`` in chunks.
+"""A batch's open-loop `Schedule` stepped in C, in chunks.
+
+A batch under the Coulomb slide model whose C loop builds (`BatchEngine.native`,
+`twowheel_mj.physics.slide_native`) has each chunk of every live run stepped there as the stepped
+loop steps it: a stepping call to each sample step and piece end, the slide model's forces and
+switches between (`_BatchRunner._native`); a run that warns or raises in it goes on the stepped
+way from the chunk's start. Nothing is rolled out in vain. Every other batch (the soft contact,
+or no C compiler) is rolled out by ``mujoco.batch.Batch.rollout``, as follows.
 
 `run_batch_schedule` is `twowheel_mj.physics.loop.run` of a `Schedule` on a `BatchEngine`
 (simulations that share one timing, each with its own commands), with the steps taken by
@@ -153,17 +160,21 @@ class _BatchRunner:
         engine, plan = self.engine, self.plan
         first = self.step
         alive = engine.alive.copy()
-        sliding = np.zeros(engine.nsim, dtype=bool)
-        if engine.slide is not None:
-            sliding = engine.slide.sliding.any(axis=1)
-        # Each simulation the stepped way steps from its own sample step on (its rolled
-        # samples before it kept): one sliding now from the chunk's start.
-        joins = {int(sim): first for sim in np.flatnonzero(alive & sliding)}
-        ids = np.flatnonzero(alive & ~sliding)
         j0 = self.taken
         j1 = int(np.searchsorted(self.samples, end, side="right"))
-        if ids.size:
-            joins.update(self._rolled(ids, first, end, j0, j1))
+        if engine.native is not None:  # the slide model in C: every live run as the stepped
+            ids = np.flatnonzero(alive)
+            joins = self._native(ids, first, end, j0, j1) if ids.size else {}
+        else:
+            sliding = np.zeros(engine.nsim, dtype=bool)
+            if engine.slide is not None:
+                sliding = engine.slide.sliding.any(axis=1)
+            # Each simulation the stepped way steps from its own sample step on (its rolled
+            # samples before it kept): one sliding now from the chunk's start.
+            joins = {int(sim): first for sim in np.flatnonzero(alive & sliding)}
+            ids = np.flatnonzero(alive & ~sliding)
+            if ids.size:
+                joins.update(self._rolled(ids, first, end, j0, j1))
         if joins:
             self._stepped(joins, first, end, j0, j1)
         else:
@@ -228,8 +239,39 @@ class _BatchRunner:
             batch.state[ids[i]] = saved[i]
         # The samples each ran through, and a flip among them.
         at = self.samples[j0:j1] - first - 1
-        rows = out["sensordata"][:, at]  # (m, samples, ns)
         kept = self.samples[j0:j1][None, :] <= until[:, None]  # (m, samples)
+        return self._keep(ids, out["sensordata"][:, at], kept, rewound, until, j0, j1)
+
+    def _native(self, ids: np.ndarray, first: int, end: int, j0: int, j1: int) -> dict:
+        """Step the simulations ``ids`` through steps [first, end) in C, slide model included,
+        as `_stepped` steps them (`twowheel_mj.physics.slide_native`: a stepping call to each
+        sample step and piece end, its servo command sent at its start); keep their samples
+        as `_rolled` does; returns {simulation: first} for each that warned or raised (left as
+        it was at ``first``), to go on the stepped way."""
+        engine, plan, every = self.engine, self.plan, self.every
+        piece_ends = plan.end[self._pieces(end)]
+        ends = np.union1d(np.arange(first - first % every + every, end + 1, every),
+                          piece_ends[(piece_ends > first) & (piece_ends <= end)])  # fmt: skip
+        ends = np.union1d(ends, [end]).astype(np.int64)
+        starts = np.concatenate([[first], ends[:-1]])
+        pieces = np.searchsorted(plan.start, starts, side="right") - 1
+        ctrl = np.ascontiguousarray(plan.servo[pieces][:, ids].transpose(1, 0, 2))  # (m, J, 2)
+        samples = self.samples[j0:j1]
+        record_row = np.full(len(ends), -1, dtype=np.int32)
+        record_row[np.searchsorted(ends, samples)] = np.arange(len(samples), dtype=np.int32)
+        rows, status, _ = engine.native.chunk(
+            ids, engine.batch, engine.sensordata, (ends, ctrl, record_row, len(samples)), first
+        )
+        rewound = status != 0
+        until = np.where(rewound, first, end)
+        kept = np.broadcast_to(~rewound[:, None], (len(ids), len(samples)))
+        return self._keep(ids, rows, kept, rewound, until, j0, j1)
+
+    def _keep(self, ids, rows, kept, rewound, until, j0: int, j1: int) -> dict:
+        """Keep the sample ``rows`` (m, samples, ns) of ``ids`` for samples j0..j1 (the
+        ``kept`` ones, (m, samples)) and stop each at a flip among them, as the stepped loop
+        would; returns {simulation: until} of the ``rewound`` ones (to the stepped way)."""
+        engine, m = self.engine, len(ids)
         # (past a simulation's own end, the stepped way writes its samples over these)
         self.rows[j0:j1, ids] = rows.transpose(1, 0, 2)
         flipped = kept & (upright_of(rows[..., self.quat]) < MIN_UPRIGHT)

@@ -1,0 +1,302 @@
+"""The Coulomb slide model's stepping loop in C: `slide_native.c`, compiled on first use.
+
+A sliding wheel's Coulomb force must be set before every physics step (`SlideFriction`), which
+in Python costs some 30 us a step on top of MuJoCo's own 20-30 us: on the slip map, half of the
+runner's time. `slide_native.c` runs `SingleEngine.step`'s loop (forces, servo hold, ``mj_step``,
+slide update) in C with the same operations in the same order, so the trajectories are those of
+the Python loop bit for bit (``tests/test_slide_native.py`` runs both).
+
+The C file ships in the package and is compiled once per MuJoCo version with the system's C
+compiler (``cc``, or ``$CC``) against the headers and library in MuJoCo's wheel, into
+``$XDG_CACHE_HOME/twowheel_mj`` (``~/.cache/twowheel_mj``). Where there is no compiler, the
+build fails, or ``TWOWHEEL_MJ_NATIVE=0`` is set, `library` returns None and the engines keep
+the Python loop (the same numbers, slower).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+__all__ = ["NativeBatch", "NativeSlide", "library"]
+
+_SOURCE = Path(__file__).with_name("slide_native.c")
+_LOCK = threading.Lock()
+_LOADED: list = []  # [library or None] once tried
+
+ERROR_SIZE = 512
+"""Bytes of a MuJoCo error message passed back from C."""
+
+
+class _Slide(ctypes.Structure):
+    _fields_ = [
+        ("root_qpos", ctypes.c_int), ("root_qvel", ctypes.c_int),
+        ("spin_qvel", ctypes.c_int * 2), ("contact", ctypes.c_int * 2),
+        ("bodies", ctypes.c_int * 2), ("geoms", ctypes.c_int * 2),
+        ("motors", ctypes.c_int * 2), ("grip_condim", ctypes.c_int * 2),
+        ("offset", (ctypes.c_double * 3) * 2), ("axis", (ctypes.c_double * 3) * 2),
+        ("floor_z", ctypes.c_double),
+        ("slide_speed", ctypes.c_double), ("lone_slide_speed", ctypes.c_double),
+        ("grip_speed", ctypes.c_double), ("cone_share", ctypes.c_double),
+        ("grip_checks", ctypes.c_int),
+    ]  # fmt: skip
+
+
+class _Sim(ctypes.Structure):
+    _fields_ = [
+        ("sliding", ctypes.c_void_p), ("calm", ctypes.c_void_p),
+        ("last_slip", ctypes.c_void_p),
+        ("mu", ctypes.c_double), ("kv", ctypes.c_double * 2), ("torque", ctypes.c_double * 2),
+        ("enabled", ctypes.c_int),
+    ]  # fmt: skip
+
+
+def _cache_dir() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "twowheel_mj"
+
+
+def _build(target: Path) -> bool:
+    """Compile `slide_native.c` into ``target``; False (and a note on stderr) if it fails."""
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        return False
+    package = Path(mujoco.__file__).parent
+    libraries = sorted(package.glob("libmujoco.so*")) + sorted(package.glob("libmujoco*.dylib"))
+    if not libraries:
+        return False
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent) as scratch:
+        built = Path(scratch) / target.name
+        command = [
+            compiler, "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math",
+            f"-I{package / 'include'}", str(_SOURCE), "-o", str(built),
+            str(libraries[0]), f"-Wl,-rpath,{package}", "-lm",
+        ]  # fmt: skip
+        result = subprocess.run(command, capture_output=True, text=True, check=False)
+        if result.returncode != 0:
+            first = (result.stderr.strip().splitlines() or ["no message"])[0]
+            print(f"twowheel_mj: the C slide loop did not build ({first}); the Python loop runs",
+                  file=sys.stderr)  # fmt: skip
+            return False
+        os.replace(built, target)  # whole or not at all, against another process building it
+    return True
+
+
+def library():
+    """The compiled slide loop (a ``ctypes.CDLL``), or None where it cannot be had."""
+    with _LOCK:
+        if _LOADED:
+            return _LOADED[0]
+        lib = None
+        if os.environ.get("TWOWHEEL_MJ_NATIVE", "1") != "0":
+            digest = hashlib.sha256(_SOURCE.read_bytes())
+            digest.update(f"{mujoco.__version__} {mujoco.__file__} {sys.platform}".encode())
+            target = _cache_dir() / f"slide_native_{digest.hexdigest()[:16]}.so"
+            try:
+                if target.exists() or _build(target):
+                    lib = _load(target)
+            except OSError:
+                lib = None
+        _LOADED.append(lib)
+        return lib
+
+
+def _load(path: Path):
+    lib = ctypes.CDLL(str(path))
+    p, i, i64 = ctypes.c_void_p, ctypes.c_int, ctypes.c_int64
+    lib.tw_step.argtypes = [p, p, p, p, i, i64, p, i, p, p, i]
+    lib.tw_step.restype = i
+    lib.tw_chunk.argtypes = [
+        p, p, p, i, p, p, p, i, p, p, i, p, p, p, i, p, i64, i, p, i, p, p, p, i,
+    ]  # fmt: skip
+    lib.tw_chunk.restype = i
+    return lib
+
+
+def _pointer(array: np.ndarray, row: int = 0) -> int:
+    """Address of ``array[row]`` (C-contiguous)."""
+    return array.ctypes.data + row * array.strides[0]
+
+
+class NativeSlide:
+    """`SlideFriction`'s stepping in C, on its arrays in place.
+
+    Args:
+      slide: the slide model (its ``sliding``, ``calm``, ``last_slip`` are read and written
+        where they are; its models' wheel condim too).
+      lib: `library()`.
+    """
+
+    def __init__(self, slide, lib):
+        from twowheel_mj.physics import slide_friction as sf
+
+        self.slide, self.lib = slide, lib
+        consts = _Slide()
+        consts.root_qpos, consts.root_qvel = int(slide.root_qpos), int(slide.root_qvel)
+        for name in ("spin_qvel", "contact", "bodies", "geoms", "motors", "grip_condim"):
+            getattr(consts, name)[:] = [int(x) for x in getattr(slide, name)]
+        for k in (0, 1):
+            consts.offset[k][:] = [float(x) for x in slide.offset[k]]
+            consts.axis[k][:] = [float(x) for x in slide.axis[k]]
+        consts.floor_z = slide.floor_z
+        consts.slide_speed, consts.lone_slide_speed = sf.SLIDE_SPEED, sf.LONE_SLIDE_SPEED
+        consts.grip_speed, consts.cone_share = sf.GRIP_SPEED, 1 - sf.ON_CONE
+        consts.grip_checks = sf.GRIP_CHECKS
+        self._consts = consts
+        for name, dtype in (("sliding", np.bool_), ("calm", np.int64), ("last_slip", float)):
+            array = getattr(slide, name)
+            if array.dtype != dtype or not array.flags.c_contiguous:
+                raise ValueError(f"SlideFriction.{name} must be C-contiguous {np.dtype(dtype)}")
+
+    def _sim(self, sim: int) -> _Sim:
+        slide, row = self.slide, _Sim()
+        row.sliding = _pointer(slide.sliding, sim)
+        row.calm = _pointer(slide.calm, sim)
+        row.last_slip = _pointer(slide.last_slip, sim)
+        row.mu = float(slide.mu[sim, 0])
+        row.kv[:] = [float(x) for x in slide.kv[sim]]
+        row.torque[:] = [float(x) for x in slide.torque[sim]]
+        row.enabled = int(bool(slide.enabled[sim]))
+        return row
+
+    def step(self, model: mujoco.MjModel, data: mujoco.MjData, nstep: int, steps_run: int) -> None:
+        """`SingleEngine.step` of simulation 0 on ``data``; raises ``mujoco.FatalError`` with
+        MuJoCo's message where ``mj_step`` raised."""
+        cap = 2 * nstep + 4
+        events = np.empty((cap, 4), dtype=np.int64)
+        count, error = ctypes.c_int(0), ctypes.create_string_buffer(ERROR_SIZE)
+        sim = self._sim(0)  # alive through the call
+        status = self.lib.tw_step(
+            ctypes.addressof(self._consts), model._address, data._address,
+            ctypes.addressof(sim), nstep, steps_run, events.ctypes.data, cap,
+            ctypes.byref(count), error, ERROR_SIZE,
+        )  # fmt: skip
+        self._record(events, count.value)
+        if status:
+            raise mujoco.FatalError(error.value.decode(errors="replace"))
+
+    def chunk_batch(self, models, data, sims, arrays, plan, first, stop_on_warning):
+        """Stretches of the simulations ``sims`` (int array) of a batch in C (`tw_chunk`), on
+        the scratch ``data``: ``arrays`` the batch's (states, sensordata, warnings), ``plan``
+        (stretch_end (J,), stretch_ctrl (len(sims), J, 2), record_row (J,), nrecord). Returns
+        (the recorded sensor rows (len(sims), nrecord, nsensordata), status (len(sims),)
+        0 ran / 1 warned / 2 raised, {simulation: message} of those that raised)."""
+        states, sensordata, warnings = arrays
+        stretch_end, stretch_ctrl, record_row, nrecord = plan
+        count, nstretch = len(sims), len(stretch_end)
+        steps = int(stretch_end[-1]) - first
+        cap = count * (2 * steps + 2 * nstretch + 4)
+        events = np.empty((cap, 4), dtype=np.int64)
+        rows = (_Sim * count)(*[self._sim(int(s)) for s in sims])
+        pointers = (ctypes.c_void_p * count)(*[models[int(s)]._address for s in sims])
+        ids = np.ascontiguousarray(sims, dtype=np.int32)
+        out = np.zeros((count, nrecord, sensordata.shape[1]))  # a stopped run's stay 0
+        status = np.zeros(count, dtype=np.int32)
+        errors = ctypes.create_string_buffer(count * ERROR_SIZE)
+        nevents = ctypes.c_int(0)
+        self.lib.tw_chunk(
+            ctypes.addressof(self._consts), pointers, data._address, count, ids.ctypes.data,
+            rows, states.ctypes.data, states.shape[1], sensordata.ctypes.data,
+            warnings.ctypes.data, nstretch, stretch_end.ctypes.data, stretch_ctrl.ctypes.data,
+            record_row.ctypes.data, nrecord, out.ctypes.data, first, int(stop_on_warning),
+            events.ctypes.data, cap,
+            ctypes.byref(nevents), status.ctypes.data, errors, ERROR_SIZE,
+        )  # fmt: skip
+        self._record(events, nevents.value)
+        return out, status, _messages(errors.raw, sims, status == 2)
+
+    def _record(self, events: np.ndarray, count: int) -> None:
+        if count > len(events):
+            raise RuntimeError("the C slide loop recorded more switches than it had room for")
+        slide = self.slide
+        slide._fresh = None  # the state moved on in C
+        slide.events.extend(
+            (int(step), int(sim), int(wheel), bool(state))
+            for step, sim, wheel, state in events[:count].tolist()
+        )
+
+
+def _messages(raw: bytes, sims: np.ndarray, raised: np.ndarray) -> dict[int, str]:
+    """{simulation: MuJoCo's message} of the ``raised`` (mask) among ``sims``, from the C
+    calls' message buffer ``raw`` (`ERROR_SIZE` bytes each)."""
+    return {
+        int(sims[i]): raw[i * ERROR_SIZE : (i + 1) * ERROR_SIZE]
+        .split(b"\0", 1)[0]
+        .decode(errors="replace")
+        for i in np.flatnonzero(raised)
+    }
+
+
+class NativeBatch:
+    """`BatchEngine.step` of a slide-model batch in C: its live simulations split among
+    ``nthread`` Python threads (the C call releases the GIL), each stepping its share one
+    simulation at a time on its own scratch ``MjData``, loaded from and written back to the
+    batch's rows (its ``mjSTATE_INTEGRATION`` state, sensors and warning counters), as
+    ``mujoco.batch`` itself steps a simulation of a batch that is not persistent.
+
+    Args:
+      slide: the batch's slide model (its models are the batch's, `Batch.set_models`).
+      lib: `library()`.
+      model: the batch's model (the scratch data's layout).
+      nthread: threads (0: all CPUs).
+    """
+
+    def __init__(self, slide, lib, model: mujoco.MjModel, nthread: int):
+        self.native = NativeSlide(slide, lib)
+        self.nthread = nthread if nthread > 0 else (os.cpu_count() or 1)
+        self._data = [mujoco.MjData(model) for _ in range(self.nthread)]
+        self._pool = ThreadPoolExecutor(self.nthread) if self.nthread > 1 else None
+
+    def step(self, sims: np.ndarray, batch, sensordata: np.ndarray, ctrl, nstep: int, first: int):
+        """`BatchEngine.step` of the simulations ``sims``: ``nstep`` physics steps after
+        ``first``, each sending its servo command ``ctrl`` (len(sims), 2) (rad/s); returns
+        {simulation: MuJoCo's message} for those that raised (they keep their state)."""
+        plan = (np.array([first + nstep], dtype=np.int64), np.asarray(ctrl)[:, None],
+                np.full(1, -1, dtype=np.int32), 0)  # fmt: skip
+        return self.chunk(sims, batch, sensordata, plan, first, stop_on_warning=False)[2]
+
+    def chunk(self, sims, batch, sensordata, plan, first: int, *, stop_on_warning: bool = True):
+        """`NativeSlide.chunk_batch` of ``sims`` split among the threads; the same returns,
+        rows and status in the order of ``sims``."""
+        if batch.persistent:
+            raise ValueError("the C slide loop steps a batch that is not persistent")
+        if not len(sims):
+            return np.zeros((0, plan[3], sensordata.shape[1])), np.zeros(0, np.int32), {}
+        models, arrays = self.native.slide.models, (batch.state, sensordata, batch.warning)
+        stretch_end, stretch_ctrl, record_row, nrecord = plan
+        bounds = np.linspace(0, len(sims), min(self.nthread, len(sims)) + 1).astype(int)
+        parts = list(zip(bounds[:-1], bounds[1:], strict=True))
+        native, before = self.native, len(self.native.slide.events)
+
+        def run(k: int):
+            a, b = parts[k]
+            own = (stretch_end, np.ascontiguousarray(stretch_ctrl[a:b]), record_row, nrecord)
+            return native.chunk_batch(
+                models, self._data[k], sims[a:b], arrays, own, first, stop_on_warning
+            )
+
+        if self._pool is None or len(parts) == 1:
+            results = [run(k) for k in range(len(parts))]
+        else:
+            results = list(self._pool.map(run, range(len(parts))))
+        events = native.slide.events
+        # The threads' switches in one order, whichever thread ran which simulation.
+        events[before:] = sorted(events[before:])
+        errors: dict = {}
+        for _, _, raised in results:
+            errors.update(raised)
+        rows = np.concatenate([r[0] for r in results])
+        status = np.concatenate([r[1] for r in results])
+        return rows, status, errors
