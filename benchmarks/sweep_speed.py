@@ -13,14 +13,15 @@ Part 2 times the whole 1,000-simulation slip map (10 CoM heights x 10 frictions 
 10 s each): grid, compile, settle, run, metrics. Targets: batch >= 1.8x serial on this
 2-core machine; the map in <= 60 s.
 Part 4 (``--rollout``, or ``--parts 4``) runs the whole map (or, with ``--quick``, a tenth: its
-slowest speed only, 1 m/s, whose runs slide only in short bursts) once, in `run_sweep`'s chunks,
-each chunk three ways in turn (which goes first rotates): `run_cases` on the rolled path and then
-each run measured (as `sweep.run_chunk`), the same on the stepped path (``rolled=False``), and
-the chunk's own per-step servo commands through a bare ``mujoco.rollout`` on every CPU from the
-same settled states (compiling and settling not timed there; no slide model, no recording beyond
-rollout's own, no checks): the runner's cost over MuJoCo's own batched loop, target <= 1.1x; and
-the map's end-to-end wall time on the rolled path (grid, compile, settle, run, metrics), target
-<= 60 s. ``--no-baselines`` times the rolled path alone; ``--chunk-steps`` sets its chunk.
+slowest speed only, 1 m/s, whose runs slide only in short bursts) through `run_sweep` as it runs
+(compile, settle, run, metrics; each chunk measured while the next one runs), between two bare
+``mujoco.rollout`` passes of the same chunks' per-step servo commands on every CPU from the same
+settled states (compiling and settling not timed there; no slide model, no recording beyond
+rollout's own, no checks): the sweep's cost over MuJoCo's own batched loop (against the two
+passes' mean), target <= 1.1x; and the map's end-to-end wall time (grid included), target
+<= 60 s. Then the chunks the former stepped way (``run_cases(..., rolled=False)``, then
+measured). ``--no-baselines`` times `run_sweep` alone; ``--chunk-steps`` sets the rolled-out
+chunk of batches that do not slide under the Coulomb model's C loop.
 Part 3 times half the map (500 runs) through `run_sweep` as it runs now, in chunks of
 `MAX_BATCH` cases (checked up front; no output file, so the rows stay in memory) against the same
 cases in one `run_cases` call measured after it (the sweep before chunking), interleaved, best
@@ -217,31 +218,31 @@ def compare_rollout(quick: bool, *, baselines: bool = True) -> None:
     cases = cases[::10] if quick else cases
     chunks = [[cases[i] for i in chunk] for chunk in sweep.plan_chunks(cases, sweep.MAX_BATCH)]
     grid = time.perf_counter() - start
-    times = {"rolled": 0.0, "stepped": 0.0, "bare": 0.0}
-    ways = list(times) if baselines else ["rolled"]
-    for k, chunk in enumerate(chunks):  # interleaved: the machine may be shared
-        turn = k % len(ways)
-        for way in ways[turn:] + ways[:turn]:  # which goes first rotates
-            if way == "bare":
-                times[way] += rollout_of(chunk)
-                continue
-            begin = time.perf_counter()
-            runs = batch.run_cases(chunk, rolled=way == "rolled")
-            [sweep._row(run) for run in runs]  # the metrics, as run_sweep's chunks take them
-            times[way] += time.perf_counter() - begin
-    rolled, stepped, bare = times["rolled"], times["stepped"], times["bare"]
+    if baselines:  # MuJoCo's own loop before and after ours: the machine may be shared
+        bare = [sum(rollout_of(chunk) for chunk in chunks)]
+    begin = time.perf_counter()
+    sweep.run_sweep(cases)  # the map as it runs: each chunk measured while the next one runs
+    rolled = time.perf_counter() - begin
     if not baselines:
-        print(f"part 4: {len(cases)} runs of 10 s: run_cases + metrics rolled {rolled:.1f} s; "
+        print(f"part 4: {len(cases)} runs of 10 s: run_sweep (run and metrics) {rolled:.1f} s; "
               f"the map end to end {grid + rolled:.1f} s")  # fmt: skip
         return
-    ratio = rolled / bare
+    bare.append(sum(rollout_of(chunk) for chunk in chunks))
+    stepped = 0.0
+    for chunk in chunks:
+        begin = time.perf_counter()
+        runs = batch.run_cases(chunk, rolled=False)
+        [sweep._row(run) for run in runs]  # the metrics, as run_sweep's chunks take them
+        stepped += time.perf_counter() - begin
+    ratio = rolled / np.mean(bare)
     print(
         f"part 4: {len(cases)} runs of 10 s in {len(chunks)} chunks of <= {sweep.MAX_BATCH}, "
-        f"{os.cpu_count()} CPUs, each chunk three ways in turn: run_cases + metrics rolled "
-        f"{rolled:.1f} s, stepped (rolled=False) {stepped:.1f} s ({stepped / rolled:.2f}x the "
-        f"rolled), mujoco.rollout of their commands {bare:.1f} s (its setup not timed): rolled "
-        f"/ rollout {ratio:.2f}x (target <= 1.1x): {'met' if ratio <= 1.1 else 'MISSED'}; the "
-        f"map end to end {grid + rolled:.1f} s (target <= 60 s), one pass each"
+        f"{os.cpu_count()} CPUs: run_sweep (run and metrics) {rolled:.1f} s; a bare "
+        f"mujoco.rollout of the same chunks' commands {bare[0]:.1f} s before it and "
+        f"{bare[1]:.1f} s after (its setup not timed): run_sweep / rollout {ratio:.2f}x (target "
+        f"<= 1.1x): {'met' if ratio <= 1.1 else 'MISSED'}; the chunks stepped the former way "
+        f"(run_cases(rolled=False), then measured) {stepped:.1f} s ({stepped / rolled:.2f}x); "
+        f"the map end to end {grid + rolled:.1f} s (target <= 60 s)"
     )
 
 

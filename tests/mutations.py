@@ -242,6 +242,21 @@ MUTATIONS = (
         "tests/test_sim.py::test_recorded_quantities_are_physical",
         "tests/test_stepper.py::test_the_readme_stepper_example_circles_at_r",
     ),
+    _one(
+        "c-slide-force-torque-dropped", "twowheel_mj/physics/slide_native.c",
+        "    row[3] = height[k] * fy;", "    row[3] = 0.0;",
+        "tests/test_slide_native.py", "tests/test_batch_rolled.py",
+    ),
+    _one(
+        "c-slide-lone-wheel-rule-off", "twowheel_mj/physics/slide_native.c",
+        "(busy[1 - k] || speed > c->lone_slide_speed)", "(busy[1 - k] || speed > c->slide_speed)",
+        "tests/test_slide_native.py", "tests/test_batch_rolled.py",
+    ),
+    _one(
+        "c-slide-error-loses-the-function", "twowheel_mj/physics/slide_native.c",
+        '"%s: %s", msg->func, msg->subject', '"%s", msg->subject',
+        "tests/test_slide_native.py",
+    ),
 )  # fmt: skip
 
 

@@ -254,7 +254,12 @@ int tw_step(const tw_slide* c, mjModel* m, mjData* d, tw_sim* s, int nstep, int6
 // MuJoCo warning, stops there: its batch rows, slide state, condim and switches are left as
 // they were before the call, and status[i] says why (1 warned, 2 raised, its message in
 // errors[i]; 0 ran them all).
-int tw_chunk(const tw_slide* c, mjModel** models, mjData* d, int count, const int* sims,
+//
+// Several threads may run one call's simulations, each with its own scratch ``d`` and
+// ``events``: each takes the next simulation not yet taken from the shared counter ``next``
+// (so a thread that drew cheap runs takes more of them), and writes only that simulation's
+// rows.
+int tw_chunk(const tw_slide* c, mjModel** models, mjData* d, int* next, int count, const int* sims,
              tw_sim* rows, mjtNum* states, int nstate, mjtNum* sensordata, int32_t* warnings,
              int nstretch, const int64_t* stretch_end, const double* stretch_ctrl,
              const int* record_row, int nrecord, mjtNum* out_rows, int64_t first,
@@ -264,7 +269,11 @@ int tw_chunk(const tw_slide* c, mjModel** models, mjData* d, int count, const in
   int spec = mjSTATE_INTEGRATION;
   int nsens = models[0]->nsensordata;
   int stopped = 0;
-  for (int i = 0; i < count; i++) {
+  for (;;) {
+    int i = __atomic_fetch_add(next, 1, __ATOMIC_RELAXED);
+    if (i >= count) {
+      break;
+    }
     int sim = sims[i];
     mjModel* m = models[i];
     mjtNum* state = states + (size_t)sim * nstate;

@@ -119,7 +119,7 @@ def _load(path: Path):
     lib.tw_step.argtypes = [p, p, p, p, i, i64, p, i, p, p, i]
     lib.tw_step.restype = i
     lib.tw_chunk.argtypes = [
-        p, p, p, i, p, p, p, i, p, p, i, p, p, p, i, p, i64, i, p, i, p, p, p, i,
+        p, p, p, p, i, p, p, p, i, p, p, i, p, p, p, i, p, i64, i, p, i, p, p, p, i,
     ]  # fmt: skip
     lib.tw_chunk.restype = i
     return lib
@@ -187,34 +187,53 @@ class NativeSlide:
         if status:
             raise mujoco.FatalError(error.value.decode(errors="replace"))
 
-    def chunk_batch(self, models, data, sims, arrays, plan, first, stop_on_warning):
-        """Stretches of the simulations ``sims`` (int array) of a batch in C (`tw_chunk`), on
-        the scratch ``data``: ``arrays`` the batch's (states, sensordata, warnings), ``plan``
-        (stretch_end (J,), stretch_ctrl (len(sims), J, 2), record_row (J,), nrecord). Returns
-        (the recorded sensor rows (len(sims), nrecord, nsensordata), status (len(sims),)
-        0 ran / 1 warned / 2 raised, {simulation: message} of those that raised)."""
+    def chunk_batch(self, models, datas, sims, arrays, plan, first, stop_on_warning, pool):
+        """Stretches of the simulations ``sims`` (int array) of a batch in C (`tw_chunk`), one
+        thread per scratch MjData of ``datas`` (on ``pool``, a thread pool, when there are
+        several), each taking the next simulation not taken: ``arrays`` the batch's (states,
+        sensordata, warnings), ``plan`` (stretch_end (J,), stretch_ctrl (len(sims), J, 2),
+        record_row (J,), nrecord). Returns (the recorded sensor rows (len(sims), nrecord,
+        nsensordata), status (len(sims),) 0 ran / 1 warned / 2 raised, {simulation: message}
+        of those that raised)."""
         states, sensordata, warnings = arrays
         stretch_end, stretch_ctrl, record_row, nrecord = plan
+        for name, array in (("states", states), ("sensordata", sensordata),
+                            ("warnings", warnings), ("stretch_ctrl", stretch_ctrl)):  # fmt: skip
+            if not array.flags.c_contiguous:
+                raise ValueError(f"the C slide loop needs {name} C-contiguous")
         count, nstretch = len(sims), len(stretch_end)
         steps = int(stretch_end[-1]) - first
-        cap = count * (2 * steps + 2 * nstretch + 4)
-        events = np.empty((cap, 4), dtype=np.int64)
+        cap = count * (2 * steps + 2 * nstretch + 4)  # every switch of the call fits one buffer
         rows = (_Sim * count)(*[self._sim(int(s)) for s in sims])
         pointers = (ctypes.c_void_p * count)(*[models[int(s)]._address for s in sims])
         ids = np.ascontiguousarray(sims, dtype=np.int32)
         out = np.zeros((count, nrecord, sensordata.shape[1]))  # a stopped run's stay 0
         status = np.zeros(count, dtype=np.int32)
         errors = ctypes.create_string_buffer(count * ERROR_SIZE)
-        nevents = ctypes.c_int(0)
-        self.lib.tw_chunk(
-            ctypes.addressof(self._consts), pointers, data._address, count, ids.ctypes.data,
-            rows, states.ctypes.data, states.shape[1], sensordata.ctypes.data,
-            warnings.ctypes.data, nstretch, stretch_end.ctypes.data, stretch_ctrl.ctypes.data,
-            record_row.ctypes.data, nrecord, out.ctypes.data, first, int(stop_on_warning),
-            events.ctypes.data, cap,
-            ctypes.byref(nevents), status.ctypes.data, errors, ERROR_SIZE,
-        )  # fmt: skip
-        self._record(events, nevents.value)
+        taken = ctypes.c_int(0)
+        threads = datas[: max(1, min(len(datas), count))]
+
+        def run(data):
+            events, nevents = np.empty((cap, 4), dtype=np.int64), ctypes.c_int(0)
+            self.lib.tw_chunk(
+                ctypes.addressof(self._consts), pointers, data._address, ctypes.byref(taken),
+                count, ids.ctypes.data, rows, states.ctypes.data, states.shape[1],
+                sensordata.ctypes.data, warnings.ctypes.data, nstretch, stretch_end.ctypes.data,
+                stretch_ctrl.ctypes.data, record_row.ctypes.data, nrecord, out.ctypes.data, first,
+                int(stop_on_warning), events.ctypes.data, cap, ctypes.byref(nevents),
+                status.ctypes.data, errors, ERROR_SIZE,
+            )  # fmt: skip
+            return events, nevents.value
+
+        if pool is None or len(threads) == 1:
+            found = [run(data) for data in threads]
+        else:
+            found = list(pool.map(run, threads))
+        before = len(self.slide.events)
+        for events, nevents in found:
+            self._record(events, nevents)
+        # The threads' switches in one order, whichever thread ran which simulation.
+        self.slide.events[before:] = sorted(self.slide.events[before:])
         return out, status, _messages(errors.raw, sims, status == 2)
 
     def _record(self, events: np.ndarray, count: int) -> None:
@@ -263,40 +282,16 @@ class NativeBatch:
         """`BatchEngine.step` of the simulations ``sims``: ``nstep`` physics steps after
         ``first``, each sending its servo command ``ctrl`` (len(sims), 2) (rad/s); returns
         {simulation: MuJoCo's message} for those that raised (they keep their state)."""
-        plan = (np.array([first + nstep], dtype=np.int64), np.asarray(ctrl)[:, None],
+        plan = (np.array([first + nstep], dtype=np.int64), np.ascontiguousarray(ctrl)[:, None],
                 np.full(1, -1, dtype=np.int32), 0)  # fmt: skip
         return self.chunk(sims, batch, sensordata, plan, first, stop_on_warning=False)[2]
 
     def chunk(self, sims, batch, sensordata, plan, first: int, *, stop_on_warning: bool = True):
-        """`NativeSlide.chunk_batch` of ``sims`` split among the threads; the same returns,
-        rows and status in the order of ``sims``."""
+        """`NativeSlide.chunk_batch` of ``sims`` on the threads; the same returns."""
         if batch.persistent:
             raise ValueError("the C slide loop steps a batch that is not persistent")
         if not len(sims):
             return np.zeros((0, plan[3], sensordata.shape[1])), np.zeros(0, np.int32), {}
-        models, arrays = self.native.slide.models, (batch.state, sensordata, batch.warning)
-        stretch_end, stretch_ctrl, record_row, nrecord = plan
-        bounds = np.linspace(0, len(sims), min(self.nthread, len(sims)) + 1).astype(int)
-        parts = list(zip(bounds[:-1], bounds[1:], strict=True))
-        native, before = self.native, len(self.native.slide.events)
-
-        def run(k: int):
-            a, b = parts[k]
-            own = (stretch_end, np.ascontiguousarray(stretch_ctrl[a:b]), record_row, nrecord)
-            return native.chunk_batch(
-                models, self._data[k], sims[a:b], arrays, own, first, stop_on_warning
-            )
-
-        if self._pool is None or len(parts) == 1:
-            results = [run(k) for k in range(len(parts))]
-        else:
-            results = list(self._pool.map(run, range(len(parts))))
-        events = native.slide.events
-        # The threads' switches in one order, whichever thread ran which simulation.
-        events[before:] = sorted(events[before:])
-        errors: dict = {}
-        for _, _, raised in results:
-            errors.update(raised)
-        rows = np.concatenate([r[0] for r in results])
-        status = np.concatenate([r[1] for r in results])
-        return rows, status, errors
+        arrays = (batch.state, sensordata, batch.warning)
+        return self.native.chunk_batch(self.native.slide.models, self._data, sims, arrays,
+                                       plan, first, stop_on_warning, self._pool)  # fmt: skip

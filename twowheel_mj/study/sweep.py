@@ -22,6 +22,7 @@ import hashlib
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -396,7 +397,8 @@ def _run_stored(
     """`run_sweep` once the output is open (and locked) and the stored keys are known:
     ``sizes`` each case's recording (bytes, `check_cases`), ``stored`` the keys in ``store``."""
     record_every, nthread, max_batch = settings.record_every, settings.nthread, settings.max_batch
-    progress, cluster, output = settings.progress, settings.cluster, settings.output
+    cluster, output = settings.cluster, settings.output
+    progress = _forward_only(settings.progress)
     todo = [i for i, key in enumerate(keys) if key not in stored]
     rows: list[dict[str, Any] | None] = [None] * len(cases)
     failures: list[tuple[list[Case], str]] = []
@@ -468,25 +470,67 @@ def _run_stored(
     return result
 
 
+def _forward_only(progress: Callable[[float, float], None] | None):
+    """``progress`` called only with steps done at or past the last it was given (None: None):
+    `_run_here` reports a chunk's runs before their rows are taken."""
+    if progress is None:
+        return None
+    shown = [-math.inf]
+
+    def forward(done: float, total: float) -> None:
+        if done >= shown[0]:
+            shown[0] = done
+            progress(done, total)
+
+    return forward
+
+
 def _run_here(cases, chunks, take, record_every, nthread, max_batch, progress, position):
     """The chunks one after the other in this process (``nthread`` batch threads);
-    ``position(chunk)`` is (steps done before it, its steps, the sweep's steps)."""
+    ``position(chunk)`` is (steps done before it, its steps, the sweep's steps).
+
+    Each chunk's runs are measured (`_keyed_rows`, plain Python) on a thread of their own while
+    the next chunk runs: its C loops hold no GIL, so the measuring takes a core's idle moments
+    instead of waiting for them (the 1,000-run slip map: 34.1 s serial, see
+    ``benchmarks/sweep_speed.py``). A chunk's rows are taken once measured, in order; an
+    interrupt keeps every chunk whose runs finished."""
     now = [(0, 0, 0)]
+    measuring: list = []  # [(chunk, future of its rows)] at most one
 
     def within(steps: int, steps_total: int) -> None:
         before, chunk_steps, total = now[0]
         if progress is not None and steps < steps_total:  # the chunk's end is take()'s
             progress(before + chunk_steps * steps / steps_total, total)
 
-    for chunk in chunks:
-        now[0] = position(chunk)
+    def measured() -> None:
+        """Take the rows of the chunk being measured (waiting for them)."""
+        if measuring:
+            chunk, future = measuring[0]
+            rows = future.result()
+            measuring.clear()
+            take(chunk, rows)
+
+    with ThreadPoolExecutor(1, thread_name_prefix="twowheel_mj-measure") as measurer:
         try:
-            chunk_rows = run_chunk([cases[i] for i in chunk], record_every, nthread, max_batch,
-                                   within)  # fmt: skip
-        except SweepInterrupted as interrupted:  # keep the runs of this chunk that finished
-            take(chunk, _keyed_rows(interrupted.results, record_every))
+            for chunk in chunks:
+                before, chunk_steps, total = position(chunk)
+                if measuring:  # its runs are done: count them
+                    before += position(measuring[0][0])[1]
+                now[0] = (before, chunk_steps, total)
+                try:
+                    runs = run_cases([cases[i] for i in chunk], record_every=record_every,
+                                     nthread=nthread, max_batch=max_batch,
+                                     progress=within)  # fmt: skip
+                except SweepInterrupted as interrupted:  # keep the runs that finished
+                    measured()
+                    take(chunk, _keyed_rows(interrupted.results, record_every))
+                    raise
+                measured()
+                measuring.append((chunk, measurer.submit(_keyed_rows, runs, record_every)))
+            measured()
+        except KeyboardInterrupt:  # between chunks, or while waiting for the measuring
+            measured()
             raise
-        take(chunk, chunk_rows)
 
 
 def _run_on_cluster(cluster, cases, chunks, take, failures, record_every, max_batch):
