@@ -52,6 +52,12 @@ DPI = 300
 DRAFT_DPI = 100
 """Dots per inch of a draft PNG (``paper --quick``: a screen's resolution, no SVG)."""
 
+PNG_COMPRESSION = 3
+"""zlib level of the saved PNGs (Pillow's default is 6). PNG is lossless, so the pixels are the
+same at any level; at 3, encoding Fig. 9's 300 dpi PNG took 0.41 s against 0.66 s and the file
+is 12% larger (2.3 against 2.1 MB), and Fig. 2's 0.18 s against 0.28 s (+15%): encoding was
+8.2 s of the figures' 40 s of CPU in ``paper --no-video`` (cProfile, 2026-12-17)."""
+
 TEXT_POINTS = 9
 """The smallest text of any figure (pt): tick labels, legends, captions, notes."""
 
@@ -135,7 +141,9 @@ def save(figure: Figure, path: str | Path, *, draft: bool = False) -> Path:
       ValueError: the folder does not exist or is not writable.
     """
     path = Path(path)
-    kinds = ((".png", {"dpi": DRAFT_DPI}),) if draft else ((".png", {"dpi": DPI}), (".svg", {}))
+    png = {"pil_kwargs": {"compress_level": PNG_COMPRESSION}}
+    kinds = (((".png", {"dpi": DRAFT_DPI, **png}),) if draft
+             else ((".png", {"dpi": DPI, **png}), (".svg", {})))  # fmt: skip
     engine = figure.get_layout_engine()
     try:
         for suffix, options in kinds:
