@@ -9,6 +9,8 @@ output and collects the key figures:
 - ``sim_speed.py``: the runner's real-time factor and its cost against bare ``mj_step`` loops;
 - ``sweep_speed.py --parts 1,4``: the batched sweep's speed-up over the serial runner, the
   1,000-run slip map end to end and against a bare ``mujoco.rollout`` of its commands;
+- ``slide_cost.py``: one chunk of the map with the Coulomb slide model, with the soft contact
+  through the same C loop, and bare: the physics' cost apart from the runner's;
 - ``render_speed.py``: the frame loop's fps against a bare ``Renderer``, video fps, the mp4
   encoder's speed and frame difference (PSNR), and the wall time of ``twowheel-mj paper`` (and
   ``--quick``) against its longest video plus its figures, each alone (target 1.2x);
@@ -117,9 +119,10 @@ def parse_sweep_speed(text: str) -> list[Row]:
         flags=re.MULTILINE,
     )
     part4 = re.search(
-        r"^part 4: (\d+) runs of 10 s in .*?rolled ([\d.]+) s, stepped \(rolled=False\) "
-        r"([\d.]+) s .*?commands ([\d.]+) s .*?rolled / rollout ([\d.]+)x \(target <= 1.1x\): "
-        r"(\w+); the map end to end ([\d.]+) s",
+        r"^part 4: (\d+) runs of 10 s in .*?run_sweep \(run and metrics\) ([\d.]+) s; .*?"
+        r"commands ([\d.]+) s before it and ([\d.]+) s after .*?run_sweep / rollout ([\d.]+)x "
+        r"\(target <= 1.1x\): (\w+); .*?\(run_cases\(rolled=False\), then measured\) ([\d.]+) s"
+        r".*?the map end to end ([\d.]+) s",
         text,
         flags=re.MULTILINE,
     )
@@ -136,13 +139,13 @@ def parse_sweep_speed(text: str) -> list[Row]:
         rows.append((f"slip map, {runs} runs x {seconds} s", f"{wall} s",
                      f"<= {target} s: {met}; {stopped} stopped early"))  # fmt: skip
     if part4 is not None:
-        runs, rolled, stepped, bare, ratio, met, end = part4.groups()
+        runs, rolled, before, after, ratio, met, stepped, end = part4.groups()
         rows += [
-            (f"slip map, {runs} runs of 10 s, end to end (rolled path)", f"{end} s", "<= 60 s"),
-            ("slip map run_cases + metrics / bare mujoco.rollout of its commands, all CPUs",
-             f"{ratio}x", f"{rolled} s / {bare} s; <= 1.1x: {met}"),
-            ("slip map stepped (rolled=False) / rolled", f"{float(stepped) / float(rolled):.2f}",
-             f"{stepped} s / {rolled} s"),
+            (f"slip map, {runs} runs of 10 s, end to end (run_sweep)", f"{end} s", "<= 60 s"),
+            ("slip map run_sweep / bare mujoco.rollout of its commands, all CPUs",
+             f"{ratio}x", f"{rolled} s / {before} and {after} s; <= 1.1x: {met}"),
+            ("slip map stepped the former way / run_sweep",
+             f"{float(stepped) / float(rolled):.2f}", f"{stepped} s / {rolled} s"),
         ]  # fmt: skip
     if part2 is None and part4 is None:
         raise Missing("part 2 or part 4 line")
@@ -272,6 +275,30 @@ def parse_soak(text: str) -> list[Row]:
     ]
 
 
+def parse_slide_cost(text: str) -> list[Row]:
+    head = _search(r"^(chunk \d+: \d+ runs of 10 s)", text, "chunk line").group(1)
+    ratios = _search(
+        r"both in our C loop: ([\d.]+)x \(the physics\); soft in our loop / bare "
+        r"mujoco.rollout: ([\d.]+)x",
+        text,
+        "ratios line",
+    )
+    counts = re.findall(
+        r"(coulomb|soft): ([\d.]+) contacts and ([\d.]+) solver iterations per step", text
+    )
+    if len(counts) != 2:
+        raise Missing("contacts lines")
+    (_, c1, i1), (_, c2, i2) = counts
+    return [
+        (f"slip map {head}: Coulomb model / soft contact, both in our C loop", f"{ratios[1]}x",
+         "what the Coulomb model costs MuJoCo"),
+        ("soft contact in our C loop / bare mujoco.rollout (same physics)", f"{ratios[2]}x",
+         "the runner's own cost"),
+        ("the chunk's most sliding run: contacts; solver iterations per step, Coulomb (soft)",
+         f"{c1}; {i1} ({c2}; {i2})", "a soft sliding wheel hops off the floor"),
+    ]  # fmt: skip
+
+
 # --- running -------------------------------------------------------------------------------------
 
 
@@ -281,6 +308,8 @@ def plan(args: argparse.Namespace) -> list[tuple[str, list[str], Callable[[str],
         ("sim_speed", ["--repeats", "3"] if quick else [], parse_sim_speed),
         # parts 1 and 4: the ramped sweep against serial, the 1,000-run map against rollout
         ("sweep_speed", ["--quick"] if quick else ["--parts", "1,4"], parse_sweep_speed),
+        # what the slip map's remaining cost over the bare rollout is: physics or runner
+        ("slide_cost", [], parse_slide_cost),
         ("render_speed", ["--no-paper"] if quick else [], parse_render_speed),
         ("fidelity", [], parse_fidelity),
         ("closed_loop_table", [], parse_closed_loop),
