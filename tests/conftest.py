@@ -68,3 +68,34 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         test = name.split("[", 1)[0]
         if file in SLOW or f"{file}::{test}" in SLOW:
             item.add_marker(slow)
+
+
+def python_slide_loop(monkeypatch) -> None:
+    """The engines built after this step the Coulomb slide model in Python (no C loop)."""
+    from twowheel_mj.physics import slide_native
+
+    monkeypatch.setattr(slide_native, "library", lambda: None)
+
+
+def require_c_slide_loop() -> None:
+    """Skip where the C slide loop does not build (no C compiler), but fail instead where
+    ``TWOWHEEL_MJ_REQUIRE_NATIVE=1`` (CI sets it): a C file that stopped compiling must not
+    turn every test of it into a skip."""
+    import os
+
+    from twowheel_mj.physics import slide_native
+
+    if slide_native.library() is None:
+        if os.environ.get("TWOWHEEL_MJ_REQUIRE_NATIVE") == "1":
+            pytest.fail("the C slide loop did not build (TWOWHEEL_MJ_REQUIRE_NATIVE=1)")
+        pytest.skip("the C slide loop did not build here (no C compiler?)")
+
+
+@pytest.fixture(params=["C", "Python"])
+def slide_loop(request, monkeypatch) -> str:
+    """The test once with the Coulomb slide model's loop in C, once in Python."""
+    if request.param == "Python":
+        python_slide_loop(monkeypatch)
+    else:
+        require_c_slide_loop()
+    return request.param

@@ -22,9 +22,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import python_slide_loop
 
 from twowheel_mj.analytic.segments import Program, Segment
-from twowheel_mj.physics import loop, rolled_batch, slide_native
+from twowheel_mj.physics import loop, rolled_batch
 from twowheel_mj.physics.engines import BatchEngine
 from twowheel_mj.physics.loop import Recording
 from twowheel_mj.physics.params import VehicleParams
@@ -66,21 +67,6 @@ def cases() -> list[sweep.Case]:
     ]
 
 
-def python_loop(monkeypatch) -> None:
-    """The engines built after this step the slide model in Python (no C loop)."""
-    monkeypatch.setattr(slide_native, "library", lambda: None)
-
-
-@pytest.fixture(params=["C", "Python"])
-def slide_loop(request, monkeypatch) -> str:
-    """Each test once with the slide model's loop in C, once in Python."""
-    if request.param == "Python":
-        python_loop(monkeypatch)
-    elif slide_native.library() is None:
-        pytest.skip("the C slide loop did not build here (no C compiler?)")
-    return request.param
-
-
 @pytest.fixture(scope="module")
 def stepped(cases):
     runs = {}
@@ -88,7 +74,7 @@ def stepped(cases):
     def reference(every: int):
         if every not in runs:
             with pytest.MonkeyPatch.context() as patch:
-                python_loop(patch)
+                python_slide_loop(patch)
                 runs[every] = batch.run_cases(cases, nthread=2, rolled=False, record_every=every)
         return runs[every]
 
@@ -207,3 +193,35 @@ def test_a_slide_starting_between_samples_during_a_ramp_equals_the_stepped_batch
         np.testing.assert_array_equal(
             getattr(recording, field.name), getattr(reference, field.name), err_msg=field.name
         )
+
+
+def test_a_run_that_slides_then_warns_inside_a_chunk_is_set_back_whole(slide_loop):
+    # The paper car at mu = 0.3 on a command far past its grip: both runs slide from step 5,
+    # grip and slide again every few steps from step 609; the second gets a NaN command from
+    # step 630, inside the chunk [600, 850). The C loop sets that run back to the chunk's
+    # start, switches, slide state and condim included (planted: not restored; this test
+    # failed), and the stepped way replays it to the warning, as the Python stepped batch does.
+    params = dataclasses.replace(VehicleParams.paper(), friction=0.3)
+    vehicle = Vehicle.build(params)
+    fast = np.array([1.0, 5.0]) / vehicle.geometry.wheel_radius
+    commands = np.array([[fast, fast], [fast, [np.nan, np.nan]]])
+    schedule = Schedule(np.array([0, 630, 1500]), commands, np.array([0, 1]))
+    outcomes = []
+    for drive in (loop.run, rolled_batch.run_batch_schedule):
+        with pytest.MonkeyPatch.context() as patch:
+            if drive is loop.run:
+                python_slide_loop(patch)
+            engine = BatchEngine([vehicle] * 2, nthread=2)
+            engine.settle([(0.0, 0.0, 0.0)] * 2)
+            outcomes.append((engine, drive(engine, dataclasses.replace(schedule), record_every=5)))
+    (reference, expected), (rolled_out, recording) = outcomes
+    assert reference.status == ["ok", "warning"] and expected.sliding[:, 1].sum() > 50
+    assert any(step in range(600, 630) for step, sim, _, _ in reference.slide.events if sim == 1)
+    assert rolled_out.status == reference.status and rolled_out.message == reference.message
+    assert rolled_out.fail_time == reference.fail_time
+    np.testing.assert_array_equal(rolled_out.n_recorded, reference.n_recorded)
+    count = int(reference.n_recorded[1])
+    np.testing.assert_array_equal(recording.sensors[:, 0], expected.sensors[:, 0])
+    np.testing.assert_array_equal(recording.sensors[:count, 1], expected.sensors[:count, 1])
+    np.testing.assert_array_equal(recording.sliding[:, 0], expected.sliding[:, 0])
+    np.testing.assert_array_equal(recording.sliding[:count, 1], expected.sliding[:count, 1])

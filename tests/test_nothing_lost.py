@@ -305,3 +305,72 @@ def test_a_resume_from_a_truncated_parquet_file_is_refused_naming_it(tmp_path, c
     status, _, err = run([*SWEEP, "-o", out, "--resume"], capfd)
     one_line(status, err, f"'{out}'")
     assert files(tmp_path) == before
+
+
+# A sweep measures each chunk's runs on a thread of its own while the next chunk runs
+# (`sweep._run_here`): whatever stops it, every chunk whose runs finished is taken, in order.
+# The runs and their measuring are faked; the first was planted with the chunk's runs dropped
+# while the measuring of the one before was awaited (it failed: chunk [2, 3] lost).
+
+
+def _pipelined(monkeypatch, run_cases, measure):
+    from twowheel_mj.study import sweep
+
+    monkeypatch.setattr(sweep, "run_cases", run_cases)
+    monkeypatch.setattr(sweep, "_keyed_rows", measure)
+    taken = []
+    chunks = [[0, 1], [2, 3], [4, 5]]
+    with pytest.raises(BaseException) as stopped:
+        sweep._run_here(list(range(6)), chunks, lambda chunk, rows: taken.append((chunk, rows)),
+                        5, 1, 10, None, lambda chunk: (0, len(chunk), 6))  # fmt: skip
+    return stopped.value, taken
+
+
+def test_a_ctrl_c_while_a_chunk_is_measured_keeps_the_chunk_that_ran_after_it(monkeypatch):
+    import _thread
+    import threading
+    import time
+
+    second_ran = threading.Event()
+
+    def run_cases(cases, **kwargs):
+        if cases[0] == 2:
+            second_ran.set()
+        return [f"run {case}" for case in cases]
+
+    def measure(runs, record_every):
+        if runs[0] == "run 0":  # the main thread is waiting for these rows by now
+            second_ran.wait(10)
+            time.sleep(0.2)
+            _thread.interrupt_main()
+            time.sleep(0.2)
+        return [{"run": run} for run in runs]
+
+    stopped, taken = _pipelined(monkeypatch, run_cases, measure)
+    assert isinstance(stopped, KeyboardInterrupt)
+    assert [chunk for chunk, _ in taken] == [[0, 1], [2, 3]]
+    assert taken[1][1] == [{"run": "run 2"}, {"run": "run 3"}]
+
+
+def test_a_chunk_that_fails_to_run_keeps_the_chunk_measured_before_it(monkeypatch):
+    def run_cases(cases, **kwargs):
+        if cases[0] == 2:
+            raise MemoryError("chunk 2 does not fit")
+        return [f"run {case}" for case in cases]
+
+    stopped, taken = _pipelined(monkeypatch, run_cases, lambda runs, every: list(runs))
+    assert isinstance(stopped, MemoryError)
+    assert taken == [([0, 1], ["run 0", "run 1"])]
+
+
+def test_a_measuring_that_fails_raises_and_keeps_the_chunks_after_it(monkeypatch):
+    def measure(runs, record_every):
+        if runs[0] == "run 0":
+            raise ValueError("the metrics of chunk 0 failed")
+        return list(runs)
+
+    stopped, taken = _pipelined(
+        monkeypatch, lambda cases, **kwargs: [f"run {case}" for case in cases], measure
+    )
+    assert isinstance(stopped, ValueError) and "chunk 0" in str(stopped)
+    assert taken == [([2, 3], ["run 2", "run 3"])]  # the one that had run when it surfaced

@@ -5,7 +5,9 @@ reference: every field of the `Trajectory` must be equal, not close (the same ``
 on the same inputs, warm start included), on the stadium and the bow-tie (ramp profile: a
 command per physics step during the ramps), on a sliding turn (the chunks in which a wheel
 starts to slide are rewound and stepped) and on runs that fault inside a chunk (the same sample
-and message).
+and message). Each test runs with the Coulomb slide model's loop in C (every chunk stepped
+there as the stepped loop steps it, slides included) and in Python (``mujoco.rollout``, a
+chunk in which a slide starts rewound and stepped); the reference is the Python stepped loop.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import python_slide_loop
 
 from twowheel_mj.analytic.programs import bowtie, stadium
 from twowheel_mj.analytic.segments import Program, Segment
@@ -38,7 +41,12 @@ def assert_same(stepped: Trajectory, rolled_out: Trajectory) -> None:
 
 
 def both(plan, vehicle, **kwargs) -> tuple[Trajectory, Trajectory]:
-    return (run_plan(plan, vehicle, rolled=False, **kwargs), run_plan(plan, vehicle, **kwargs))
+    """The stepped loop's trajectory with the slide model in Python (the reference), and the
+    rolled-out one with the slide loop the test runs (`slide_loop`: in C or in Python)."""
+    with pytest.MonkeyPatch.context() as patch:
+        python_slide_loop(patch)
+        reference = run_plan(plan, vehicle, rolled=False, **kwargs)
+    return reference, run_plan(plan, vehicle, **kwargs)
 
 
 @pytest.fixture(scope="module")
@@ -56,13 +64,13 @@ def vehicle():
     ],  # fmt: skip
     ids=["stadium-ramp", "stadium-step", "bowtie-ramp", "bowtie-record-7"],
 )
-def test_rolled_out_equals_stepped(vehicle, program, options):
+def test_rolled_out_equals_stepped(vehicle, program, options, slide_loop):
     record_every = options.pop("record_every", 5)
     plan = plan_run(program, vehicle, record_every=record_every, **options)
     assert_same(*both(plan, vehicle, record_every=record_every))
 
 
-def test_a_sliding_turn_is_rewound_and_equals_stepped(monkeypatch):
+def test_a_sliding_turn_is_rewound_and_equals_stepped(monkeypatch, slide_loop):
     # The paper car at mu = 0.3 into a (1, 5) m/s turn on a step command: its staircase start
     # passes the torque a wheel's friction holds and both wheels slide (324 of 201 x 2 samples),
     # grip again and slide again. Every chunk in which a slide starts is rewound and stepped.
@@ -80,18 +88,23 @@ def test_a_sliding_turn_is_rewound_and_equals_stepped(monkeypatch):
     monkeypatch.setattr(rolled._Runner, "_stepped", counting)
     reference, rolled_out = both(plan, vehicle, max_wheel_lift=None)
     assert reference.sliding.sum() == 324  # it slides
-    assert len(rewound) >= 1  # and the slide was stepped, not rolled
+    if slide_loop == "Python":
+        assert len(rewound) >= 1  # and the slide was stepped, not rolled
+    else:  # in C, slides and all: nothing rewound
+        assert not rewound
     assert_same(reference, rolled_out)
 
 
-def test_a_slide_starting_late_in_a_chunk_is_rewound_there(monkeypatch):
+def test_a_slide_starting_late_in_a_chunk_is_rewound_there(monkeypatch, slide_loop):
     # A 10 ms chunk at a time: many chunks, the slide starting in one that began gripping.
     params = dataclasses.replace(VehicleParams.paper(), friction=0.3)
     vehicle = Vehicle.build(params)
     program = Program((Segment(0.0, 0.0, 0.3), Segment(1.0, 5.0, 1.0)),
                       half_width=params.half_width)  # fmt: skip
     plan = plan_run(program, vehicle, profile="step", allow_saturation=True)
-    reference = run_plan(plan, vehicle, rolled=False, max_wheel_lift=None)
+    with pytest.MonkeyPatch.context() as patch:
+        python_slide_loop(patch)
+        reference = run_plan(plan, vehicle, rolled=False, max_wheel_lift=None)
     engine_run = rolled.run_schedule
 
     def small_chunks(engine, schedule, *, record_every):
@@ -103,7 +116,7 @@ def test_a_slide_starting_late_in_a_chunk_is_rewound_there(monkeypatch):
     assert_same(reference, rolled_out)
 
 
-def test_a_slide_starting_during_a_ramp_equals_stepped():
+def test_a_slide_starting_during_a_ramp_equals_stepped(slide_loop):
     # A ramp into twice the slide limit mu g (1 - f_c) at R = 2L (the paper car at mu = 0.3,
     # test_slide_friction's turn, from rest): the wheels let go during the ramp, where the
     # stepped loop judges the slide after every one-step piece, between samples (413 sliding
@@ -129,7 +142,9 @@ def outcome(plan, vehicle, *, rolled_out: bool) -> tuple[str, float, int]:
 
 
 @pytest.mark.parametrize("slide_model", ["soft", "coulomb"])
-def test_a_lift_inside_a_chunk_stops_at_the_same_sample_with_the_same_message(slide_model):
+def test_a_lift_inside_a_chunk_stops_at_the_same_sample_with_the_same_message(
+    slide_model, slide_loop
+):
     # The tipping vehicle of test_sim: the inner wheel lifts during the ramp, inside the first
     # 2 s chunk. Under the soft contact the rolled chunk's own check finds it; under the
     # Coulomb model the lifted wheel starts a slide first (it lands sliding), so that chunk is
@@ -141,13 +156,14 @@ def test_a_lift_inside_a_chunk_stops_at_the_same_sample_with_the_same_message(sl
     assert outcome(plan, vehicle, rolled_out=True) == stepped
 
 
-def test_a_warning_inside_a_chunk_stops_at_the_same_block_with_the_same_message(vehicle):
+def test_a_warning_inside_a_chunk_stops_at_the_same_block_with_the_same_message(slide_loop):
     # A NaN command from step 600 (1.2 s, the middle of the first 2 s chunk): MuJoCo counts
     # BADCTRL there; the chunk is rewound and stepped, so the warning is named with the window
     # of the stepped loop's check block (1.008 to 1.498 s), not the chunk's.
     schedule = Schedule(np.array([0, 600, 1700]), np.array([[1.0, 1.0], [np.nan, np.nan]]),
                         np.array([0, 1]))  # fmt: skip
     outcomes = []
+    vehicle = Vehicle.build()
     for drive in (run, rolled.run_schedule):
         engine = SingleEngine(vehicle)
         engine.settle((0.0, 0.0, 0.0))

@@ -12,10 +12,12 @@ cannot build the C file runs the Python loop.
 from __future__ import annotations
 
 import dataclasses
+import os
 
 import mujoco
 import numpy as np
 import pytest
+from conftest import python_slide_loop, require_c_slide_loop
 
 from twowheel_mj.physics import loop, rolled_batch, slide_native
 from twowheel_mj.physics.engines import BatchEngine, SingleEngine
@@ -30,14 +32,12 @@ SLIPPERY = dataclasses.replace(VehicleParams.paper(), friction=0.3)
 LONE = dataclasses.replace(VehicleParams.paper(), friction=0.47)  # the inner wheel lets go first
 
 
-@pytest.fixture(autouse=True)
-def needs_the_c_loop():
-    if slide_native.library() is None:
-        pytest.skip("the C slide loop did not build here (no C compiler?)")
+@pytest.fixture
+def c_loop():
+    require_c_slide_loop()
 
 
-def python_loop(monkeypatch) -> None:
-    monkeypatch.setattr(slide_native, "library", lambda: None)
+python_loop = python_slide_loop
 
 
 @pytest.mark.parametrize("rolled", [True, False], ids=["rolled", "stepped"])
@@ -52,7 +52,7 @@ def python_loop(monkeypatch) -> None:
     ],
     ids=["start", "backward-left", "lone-wheel", "staircase", "ramp"],
 )
-def test_a_sliding_run_in_c_equals_the_python_loop(case, profile, rolled, monkeypatch):
+def test_a_sliding_run_in_c_equals_the_python_loop(case, profile, rolled, monkeypatch, c_loop):
     def run():
         vehicle = Vehicle.build(case.params)
         plan = plan_run(case.program(), vehicle, profile=profile, allow_saturation=True)
@@ -70,7 +70,7 @@ def test_a_sliding_run_in_c_equals_the_python_loop(case, profile, rolled, monkey
             assert y == x, field.name
 
 
-def test_a_mujoco_error_in_the_c_loop_is_a_python_error_with_mujocos_message(monkeypatch):
+def test_a_mujoco_error_in_the_c_loop_is_a_python_error_with_mujocos_message(monkeypatch, c_loop):
     # An invalid integrator makes mj_step call mju_error; the C loop catches it per thread as
     # MuJoCo's bindings do (planted: no catch, and the process aborts).
     messages = []
@@ -81,7 +81,7 @@ def test_a_mujoco_error_in_the_c_loop_is_a_python_error_with_mujocos_message(mon
         engine = SingleEngine(vehicle)
         engine.settle((0.0, 0.0, 0.0))
         engine.slide.sliding[0, 0] = True  # the sliding branch: in C where it builds
-        assert (engine._native is not None) == native
+        assert (engine.native is not None) == native
         vehicle.model.opt.integrator = 99
         with pytest.raises(mujoco.FatalError) as raised:
             engine.step(10)
@@ -90,7 +90,7 @@ def test_a_mujoco_error_in_the_c_loop_is_a_python_error_with_mujocos_message(mon
 
 
 @pytest.mark.parametrize("drive", [loop.run, rolled_batch.run_batch_schedule])
-def test_a_batch_run_that_raises_in_c_stops_alone_as_in_python(drive, monkeypatch):
+def test_a_batch_run_that_raises_in_c_stops_alone_as_in_python(drive, monkeypatch, c_loop):
     outcomes = []
     for native in (True, False):
         if not native:
@@ -122,10 +122,12 @@ def test_without_a_compiler_the_python_loop_runs(monkeypatch, tmp_path, capfd):
     assert err.startswith("twowheel_mj: the C slide loop did not build") and err.count("\n") == 1
     assert not list(tmp_path.rglob("*.so"))  # nothing half-built left in the cache
     engine = SingleEngine(Vehicle.build(SLIPPERY))
-    assert engine._native is None and engine.slide is not None
+    assert engine.native is None and engine.slide is not None
 
 
 def test_the_c_loop_builds_into_an_empty_cache_and_can_be_turned_off(monkeypatch, tmp_path):
+    if slide_native.compiler() is None and os.environ.get("TWOWHEEL_MJ_REQUIRE_NATIVE") != "1":
+        pytest.skip("no C compiler here")
     monkeypatch.setattr(slide_native, "_LOADED", [])
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert slide_native.library() is not None
@@ -133,3 +135,38 @@ def test_the_c_loop_builds_into_an_empty_cache_and_can_be_turned_off(monkeypatch
     monkeypatch.setattr(slide_native, "_LOADED", [])
     monkeypatch.setenv("TWOWHEEL_MJ_NATIVE", "0")
     assert slide_native.library() is None
+
+
+def test_mujocos_warnings_still_reach_its_handler_from_the_c_loop(monkeypatch, c_loop):
+    # A NaN command while a wheel slides: MuJoCo counts BADCTRL and passes its warning to the
+    # process's handler (its console line and MUJOCO_LOG.TXT by default; here a recorder, as
+    # the CLI installs a silent one) from inside the C loop as from the Python one (planted:
+    # warnings not passed on by the C loop's log handler; the C run's was missing).
+    seen: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(seen.append)
+    try:
+        for native in (True, False):
+            if not native:
+                python_loop(monkeypatch)
+            engine = SingleEngine(Vehicle.build())
+            engine.settle((0.0, 0.0, 0.0))
+            engine.slide.sliding[0, 0] = True
+            engine.set_ctrl(np.array([np.nan, 1.0]))
+            engine.step(5)
+            assert engine.data.warning.number[mujoco.mjtWarning.mjWARN_BADCTRL] == 5
+            assert sum("Nan, Inf or huge value in CTRL" in line for line in seen) == (
+                1 if native else 2
+            )
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def test_a_missing_c_file_runs_the_python_loop(monkeypatch, tmp_path, capfd):
+    from pathlib import Path
+
+    monkeypatch.setattr(slide_native, "_LOADED", [])
+    monkeypatch.setattr(slide_native, "_SOURCE", Path(tmp_path / "gone" / "slide_native.c"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert slide_native.library() is None
+    assert capfd.readouterr().err.startswith("twowheel_mj: the C slide loop cannot be built")

@@ -75,12 +75,13 @@ class SingleEngine:
         self.active = True
         self.steps_run = 0
         self.slide = None
-        self._native = None  # the sliding steps' loop in C, where it builds
+        self.native = None
+        """The slide model's steps in C (`slide_native.NativeSlide`), where it builds."""
         if vehicle.params.slide_model == "coulomb":
             self.slide = SlideFriction(vehicle, [self.model])
             lib = slide_native.library()
             if lib is not None:
-                self._native = slide_native.NativeSlide(self.slide, lib)
+                self.native = slide_native.NativeSlide(self.slide, lib)
         self._probe = None
 
     def settle(self, pose0: tuple[float, float, float]) -> None:
@@ -174,8 +175,8 @@ class SingleEngine:
         if not (slide.sliding[0, 0] or slide.sliding[0, 1]):
             self._step_gripping(nstep)
             return
-        if self._native is not None:  # the loop below, in C
-            self._native.step(model, data, nstep, self.steps_run)
+        if self.native is not None:  # the loop below, in C
+            self.native.step(model, data, nstep, self.steps_run)
             self.steps_run += nstep
             return
         qpos, qvel, wheels = data.qpos[None], data.qvel[None], slide.bodies

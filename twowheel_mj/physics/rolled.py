@@ -1,4 +1,12 @@
-"""An open-loop `Schedule` stepped in C: per-step commands as arrays, ``mujoco.rollout`` in chunks.
+"""An open-loop `Schedule` stepped in C, in chunks.
+
+Under the Coulomb slide model (the default) where its C loop builds (`SingleEngine.native`,
+`twowheel_mj.physics.slide_native`), each chunk is stepped there as the stepped loop steps it:
+a stepping call to each sample step and piece end, each piece's servo command sent at its
+start, the slide model's forces and switches between, and only the samples recorded
+(`_Runner._native`); a chunk in which MuJoCo warns or raises is set back and stepped the
+stepped way, which names the fault. Nothing is rolled out in vain. Otherwise (the soft contact,
+or no C compiler) the chunks are rolled out by ``mujoco.rollout``, as follows.
 
 A `Schedule`'s commands are known before the run starts (the servo feedforward reads only the
 commanded values and constants), so `run_schedule` computes the servo command of every physics
@@ -135,7 +143,13 @@ class _Runner:
         while not done:
             end = min(loop.step + self.size, plan.total)
             end -= end % loop.record_every if end < plan.total else 0
-            if not (engine.sliding() or engine.warned()):
+            if engine.native is not None and not engine.warned():
+                if self._native(end):  # the slide model's own loop in C: nothing in vain
+                    self.size = min(2 * self.size, self.chunk)
+                    done = loop.step >= plan.total
+                    continue
+                self.size = self.first  # a warning or an error: the stepped way names it
+            elif not (engine.sliding() or engine.warned()):
                 if self._rolled(end):
                     self.size = min(2 * self.size, self.chunk)
                     done = loop.step >= plan.total
@@ -166,6 +180,61 @@ class _Runner:
                 loop.sample()
             if done or loop.step >= end:
                 return done
+
+    # In C with the slide model (`twowheel_mj.physics.slide_native`).
+
+    def _native(self, end: int) -> bool:
+        """Step [step, end) in C as the stepped loop steps it (a stepping call to each sample
+        step and piece end, each piece's servo command sent at its start, the slide model's
+        forces and switches between), take its samples; False (and the data as it was) when
+        MuJoCo warned or raised, for the stepped way to name it."""
+        plan, loop, engine = self.plan, self.loop, self.engine
+        first, every = loop.step, loop.record_every
+        data, model = engine.data, engine.model
+        last = int(np.searchsorted(plan.start, end - 1, side="right")) - 1
+        pieces = np.arange(self.k, last + 1)
+        piece_ends = plan.end[pieces]
+        samples = np.arange(first - first % every + every, end + 1, every)
+        stretch_end = np.union1d(np.union1d(samples, piece_ends[piece_ends <= end]), [end])
+        stretch_end = stretch_end.astype(np.int64)
+        starts = np.concatenate([[first], stretch_end[:-1]])
+        ctrl = np.ascontiguousarray(plan.servo[np.searchsorted(plan.start, starts, "right") - 1])
+        # Samples: every sample step, and the end of a segment or of the run off them.
+        ended = pieces[piece_ends <= end]
+        extra = plan.end[ended[plan.ends_segment[ended] | (ended == len(plan.start) - 1)]]
+        steps = np.union1d(samples, extra).astype(np.int64)
+        record_row = np.full(len(stretch_end), -1, dtype=np.int32)
+        record_row[np.searchsorted(stretch_end, steps)] = np.arange(len(steps), dtype=np.int32)
+        mujoco.mj_getState(model, data, self._saved, _WHOLE)
+        sensors0 = data.sensordata.copy()
+        rows, status, _ = engine.native.run(
+            model, data, (stretch_end, ctrl, record_row, len(steps)), first
+        )
+        if status:
+            mujoco.mj_setState(model, data, self._saved, _WHOLE)
+            data.sensordata[:] = sensors0
+            data.warning.number[:] = 0  # a chunk starts with none (`run`)
+            data.warning.lastinfo[:] = 0
+            return False
+        engine.steps_run += end - first
+        self._sent(pieces, end)
+        loop.step = end
+        loop.add_samples(steps, rows)
+        return True
+
+    def _sent(self, pieces: np.ndarray, end: int) -> None:
+        """`Loop.send`'s records of every piece of ``pieces`` that starts in (step, end], and
+        the last one's servo command set."""
+        plan, loop, engine = self.plan, self.loop, self.engine
+        ended = pieces[plan.end[pieces] <= end]
+        starts = ended + 1
+        starts = starts[starts < len(plan.start)]
+        if starts.size:
+            loop.change_steps.extend(plan.start[starts].tolist())
+            loop.change_ctrl.extend(list(plan.commands[starts]))
+            loop.change_segment.extend(plan.segment[starts].tolist())
+            self.k = int(starts[-1])
+            engine.data.ctrl[engine.motors] = plan.servo[self.k]
 
     # The rolled-out way.
 
@@ -215,15 +284,8 @@ class _Runner:
             return False
         engine.steps_run += n
         # Sends, in order: every piece that starts in (first, end] (and is not past the end).
+        self._sent(pieces, end)
         ended = pieces[plan.end[pieces] <= end]
-        starts = ended + 1
-        starts = starts[starts < len(plan.start)]
-        if starts.size:
-            loop.change_steps.extend(plan.start[starts].tolist())
-            loop.change_ctrl.extend(list(plan.commands[starts]))
-            loop.change_segment.extend(plan.segment[starts].tolist())
-            self.k = int(starts[-1])
-            engine.data.ctrl[engine.motors] = plan.servo[self.k]
         # Samples: every sample step, and the end of a segment or of the run off them.
         extra = plan.end[ended[plan.ends_segment[ended] | (ended == len(plan.start) - 1)]]
         marks[:] = False

@@ -21,8 +21,10 @@
 
 #include <mujoco/mujoco.h>
 
-// Exported by libmujoco: the per-thread log handler the Python bindings use to catch mju_error.
+// Exported by libmujoco: the per-thread log handler the Python bindings use to catch mju_error,
+// and the process's own handler.
 mjfLogHandler _mjPRIVATE_setTlsLogHandler(mjfLogHandler handler);
+mjfLogHandler _mjPRIVATE_getGlobalLogHandler(void);
 
 typedef struct {  // one vehicle structure's constants (SlideFriction's attributes)
   int root_qpos, root_qvel;
@@ -48,10 +50,14 @@ typedef struct {  // the switches of one call: (physics step, simulation, wheel,
 
 static _Thread_local jmp_buf error_jump;
 static _Thread_local char error_text[512];
+static _Thread_local mjfLogHandler forward_to;  // where warnings and the rest go on to
 
 static void on_log(const mjLogMessage* msg) {
   if (msg->level != mjLOG_ERROR) {
-    return;  // warnings are counted in mjData.warning, which the Python side reads
+    if (forward_to) {  // MuJoCo's console line and log file, or the caller's own handler
+      forward_to(msg);
+    }
+    return;
   }
   if (msg->func) {
     snprintf(error_text, sizeof(error_text), "%s: %s", msg->func, msg->subject);
@@ -198,6 +204,7 @@ static int step_one(const tw_slide* c, mjModel* m, mjData* d, const tw_sim* s, i
                     int nstep, int64_t steps_run, tw_events* events) {
   double command[2] = {d->ctrl[c->motors[0]], d->ctrl[c->motors[1]]};
   mjfLogHandler previous = _mjPRIVATE_setTlsLogHandler(on_log);
+  forward_to = previous ? previous : _mjPRIVATE_getGlobalLogHandler();
   if (setjmp(error_jump)) {
     _mjPRIVATE_setTlsLogHandler(previous);
     d->ctrl[c->motors[0]] = command[0];
@@ -241,19 +248,82 @@ int tw_step(const tw_slide* c, mjModel* m, mjData* d, tw_sim* s, int nstep, int6
   return status;
 }
 
-// Stretches of steps for the simulations ``sims`` of a batch, each loaded in turn into one
-// scratch MjData from its batch rows (``states``: nsim x nstate, mjSTATE_INTEGRATION;
-// ``sensordata``: nsim x nsensordata; ``warnings``: nsim x mjNWARNING x 2), stepped, and written
-// back, as mujoco.batch steps a simulation of a batch that is not persistent. Stretch j runs
-// from the end of stretch j - 1 (``first`` for j = 0) to ``stretch_end[j]`` with servo command
-// ``stretch_ctrl[i][j]`` (rad/s) sent at its start, in one `step_one` call (a chunk of an
-// open-loop schedule, twowheel_mj/physics/rolled_batch.py: a stretch to each sample step and
-// piece end, as its stepped loop takes them; or one stretch, `BatchEngine.step`); after stretch
-// j, with record_row[j] >= 0, the sensors go to out_rows[i][record_row[j]] (nrecord rows of
-// nsensordata per simulation). A simulation that raises, or with ``stop_on_warning`` counts a
-// MuJoCo warning, stops there: its batch rows, slide state, condim and switches are left as
-// they were before the call, and status[i] says why (1 warned, 2 raised, its message in
-// errors[i]; 0 ran them all).
+// Stretches of steps of one simulation on ``d``: stretch j runs from the end of stretch j - 1
+// (``first`` for j = 0) to ``stretch_end[j]`` with servo command ``ctrl[j]`` (rad/s) sent at
+// its start, in one `step_one` call (a chunk of an open-loop schedule, as its stepped loop takes
+// it: a stepping call to each sample step and piece end; or one stretch, `BatchEngine.step`);
+// after stretch j, with record_row[j] >= 0, the sensors go to row record_row[j] of ``out``
+// (nsensordata each). Returns 0; or 2 when MuJoCo raised (error_text says why), 1 when with
+// ``stop_on_warning`` it counted a warning: then the slide state, condim and the switches of
+// the call are as they were before it (``d`` is the caller's to restore).
+static int run_stretches(const tw_slide* c, mjModel* m, mjData* d, tw_sim* s, int sim,
+                         int nstretch, const int64_t* stretch_end, const double* ctrl,
+                         const int* record_row, mjtNum* out, int64_t first,
+                         int stop_on_warning, tw_events* list) {
+  int nsens = m->nsensordata;
+  uint8_t sliding[2] = {s->sliding[0], s->sliding[1]};
+  int64_t calm[2] = {s->calm[0], s->calm[1]};
+  double last[4];
+  memcpy(last, s->last_slip, sizeof(last));
+  int warned[mjNWARNING];
+  for (int w = 0; w < mjNWARNING; w++) {
+    warned[w] = d->warning[w].number;
+  }
+  int before = list->count;
+  int64_t step = first;
+  int status = 0;
+  for (int j = 0; j < nstretch && !status; j++) {
+    d->ctrl[c->motors[0]] = ctrl[2 * j];
+    d->ctrl[c->motors[1]] = ctrl[2 * j + 1];
+    if (step_one(c, m, d, s, sim, (int)(stretch_end[j] - step), step, list)) {
+      status = 2;
+      break;
+    }
+    step = stretch_end[j];
+    for (int w = 0; w < mjNWARNING && stop_on_warning; w++) {
+      if (d->warning[w].number > warned[w]) {
+        status = 1;
+      }
+    }
+    if (record_row[j] >= 0) {
+      memcpy(out + (size_t)record_row[j] * nsens, d->sensordata, nsens * sizeof(mjtNum));
+    }
+  }
+  if (status) {  // as before the call, for the stepped way
+    memcpy(s->sliding, sliding, sizeof(sliding));
+    memcpy(s->calm, calm, sizeof(calm));
+    memcpy(s->last_slip, last, sizeof(last));
+    for (int k = 0; k < 2; k++) {
+      m->geom_condim[c->geoms[k]] = sliding[k] ? 1 : c->grip_condim[k];
+    }
+    list->count = before;
+  }
+  return status;
+}
+
+// `run_stretches` of a single run on its own MjData (twowheel_mj/physics/rolled.py); its
+// message in ``error`` when MuJoCo raised.
+int tw_run(const tw_slide* c, mjModel* m, mjData* d, tw_sim* s, int nstretch,
+           const int64_t* stretch_end, const double* ctrl, const int* record_row, mjtNum* out,
+           int64_t first, int stop_on_warning, int64_t* events, int cap, int* nevents,
+           char* error, int error_size) {
+  tw_events list = {events, 0, cap};
+  int status = run_stretches(c, m, d, s, 0, nstretch, stretch_end, ctrl, record_row, out, first,
+                             stop_on_warning, &list);
+  *nevents = list.count;
+  if (status == 2) {
+    snprintf(error, error_size, "%s", error_text);
+  }
+  return status;
+}
+
+// `run_stretches` of the simulations ``sims`` of a batch, each loaded in turn into one scratch
+// MjData from its batch rows (``states``: nsim x nstate, mjSTATE_INTEGRATION; ``sensordata``:
+// nsim x nsensordata; ``warnings``: nsim x mjNWARNING x 2), stepped, and written back, as
+// mujoco.batch steps a simulation of a batch that is not persistent: simulation i with the
+// commands stretch_ctrl[i] (nstretch x 2), its records in out_rows[i] (nrecord x nsensordata).
+// One that stops keeps its batch rows as they were before the call, and status[i] says why
+// (1 warned, 2 raised, its message in errors[i]; 0 ran).
 //
 // Several threads may run one call's simulations, each with its own scratch ``d`` and
 // ``events``: each takes the next simulation not yet taken from the shared counter ``next``
@@ -285,44 +355,15 @@ int tw_chunk(const tw_slide* c, mjModel** models, mjData* d, int* next, int coun
       d->warning[w].lastinfo = warn[2 * w];
       d->warning[w].number = warn[2 * w + 1];
     }
-    tw_sim* s = &rows[i];
-    uint8_t sliding[2] = {s->sliding[0], s->sliding[1]};
-    int64_t calm[2] = {s->calm[0], s->calm[1]};
-    double last[4];
-    memcpy(last, s->last_slip, sizeof(last));
-    int before = list.count;
-    int64_t step = first;
-    status[i] = 0;
-    for (int j = 0; j < nstretch && !status[i]; j++) {
-      const double* ctrl = stretch_ctrl + ((size_t)i * nstretch + j) * 2;
-      d->ctrl[c->motors[0]] = ctrl[0];
-      d->ctrl[c->motors[1]] = ctrl[1];
-      int nstep = (int)(stretch_end[j] - step);
-      if (step_one(c, m, d, s, sim, nstep, step, &list)) {
-        status[i] = 2;
+    status[i] = run_stretches(c, m, d, &rows[i], sim, nstretch, stretch_end,
+                              stretch_ctrl + (size_t)i * nstretch * 2, record_row,
+                              out_rows + (size_t)i * nrecord * nsens, first, stop_on_warning,
+                              &list);
+    if (status[i]) {  // its batch rows left as they were
+      if (status[i] == 2) {
         snprintf(errors + (size_t)i * error_size, error_size, "%s", error_text);
         mj_resetData(m, d);  // the scratch data, left mid-step by the error
-        break;
       }
-      step = stretch_end[j];
-      for (int w = 0; w < mjNWARNING && stop_on_warning; w++) {
-        if (d->warning[w].number > warn[2 * w + 1]) {
-          status[i] = 1;
-        }
-      }
-      if (record_row[j] >= 0) {
-        memcpy(out_rows + ((size_t)i * nrecord + record_row[j]) * nsens, d->sensordata,
-               nsens * sizeof(mjtNum));
-      }
-    }
-    if (status[i]) {  // left as before the chunk, for the stepped way
-      memcpy(s->sliding, sliding, sizeof(sliding));
-      memcpy(s->calm, calm, sizeof(calm));
-      memcpy(s->last_slip, last, sizeof(last));
-      for (int k = 0; k < 2; k++) {
-        m->geom_condim[c->geoms[k]] = sliding[k] ? 1 : c->grip_condim[k];
-      }
-      list.count = before;
       stopped++;
       continue;
     }

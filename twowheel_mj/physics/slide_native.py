@@ -18,6 +18,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -29,7 +30,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-__all__ = ["NativeBatch", "NativeSlide", "library"]
+__all__ = ["NativeBatch", "NativeSlide", "compiler", "library"]
 
 _SOURCE = Path(__file__).with_name("slide_native.c")
 _LOCK = threading.Lock()
@@ -67,50 +68,90 @@ def _cache_dir() -> Path:
     return Path(base) / "twowheel_mj"
 
 
-def _build(target: Path) -> bool:
-    """Compile `slide_native.c` into ``target``; False (and a note on stderr) if it fails."""
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        return False
+def compiler() -> list[str] | None:
+    """The C compiler's command (``$CC``, split as a shell would, else ``cc`` or ``gcc`` on
+    the PATH), or None."""
+    given = shlex.split(os.environ.get("CC", ""))
+    if given:
+        return given
+    found = shutil.which("cc") or shutil.which("gcc")
+    return None if found is None else [found]
+
+
+def _command(source: Path, out: Path) -> list[str] | None:
+    """The compile command of ``source`` into ``out`` (None: no compiler or no MuJoCo library)."""
+    cc = compiler()
     package = Path(mujoco.__file__).parent
     libraries = sorted(package.glob("libmujoco.so*")) + sorted(package.glob("libmujoco*.dylib"))
-    if not libraries:
-        return False
+    if cc is None or not libraries:
+        return None
+    return [
+        *cc, "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math",
+        f"-I{package / 'include'}", str(source), "-o", str(out), str(libraries[0]),
+        f"-Wl,-rpath,{package}", "-lm",
+    ]  # fmt: skip
+
+
+def _note(why: str) -> None:
+    print(f"twowheel_mj: the C slide loop {why}; the Python loop runs", file=sys.stderr)
+
+
+def _build(target: Path) -> bool:
+    """Compile `slide_native.c` into ``target``; False (and a note on stderr) if it fails."""
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent) as scratch:
         built = Path(scratch) / target.name
-        command = [
-            compiler, "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math",
-            f"-I{package / 'include'}", str(_SOURCE), "-o", str(built),
-            str(libraries[0]), f"-Wl,-rpath,{package}", "-lm",
-        ]  # fmt: skip
-        result = subprocess.run(command, capture_output=True, text=True, check=False)
+        command = _command(_SOURCE, built)
+        if command is None:
+            return False
+        try:
+            result = subprocess.run(command, capture_output=True, text=True, check=False)
+        except OSError as error:  # the compiler named cannot be run
+            _note(f"did not build ({error})")
+            return False
         if result.returncode != 0:
-            first = (result.stderr.strip().splitlines() or ["no message"])[0]
-            print(f"twowheel_mj: the C slide loop did not build ({first}); the Python loop runs",
-                  file=sys.stderr)  # fmt: skip
+            _note(f"did not build ({(result.stderr.strip().splitlines() or ['no message'])[0]})")
             return False
         os.replace(built, target)  # whole or not at all, against another process building it
     return True
 
 
 def library():
-    """The compiled slide loop (a ``ctypes.CDLL``), or None where it cannot be had."""
+    """The compiled slide loop (a ``ctypes.CDLL``), or None where it cannot be had (a note on
+    stderr says why, but for no compiler at all or ``TWOWHEEL_MJ_NATIVE=0``)."""
     with _LOCK:
         if _LOADED:
             return _LOADED[0]
         lib = None
         if os.environ.get("TWOWHEEL_MJ_NATIVE", "1") != "0":
-            digest = hashlib.sha256(_SOURCE.read_bytes())
-            digest.update(f"{mujoco.__version__} {mujoco.__file__} {sys.platform}".encode())
-            target = _cache_dir() / f"slide_native_{digest.hexdigest()[:16]}.so"
             try:
-                if target.exists() or _build(target):
-                    lib = _load(target)
-            except OSError:
-                lib = None
+                lib = _built_library()
+            except (OSError, RuntimeError) as error:  # no source, no home, an unwritable cache
+                _note(f"cannot be built ({error})")
         _LOADED.append(lib)
         return lib
+
+
+def _built_library():
+    # The build's every input in its name: the source, the command, MuJoCo's version and place.
+    command = _command(_SOURCE, Path("OUT"))
+    if command is None:
+        return None
+    digest = hashlib.sha256(_SOURCE.read_bytes())
+    digest.update(f"{command} {mujoco.__version__} {sys.platform}".encode())
+    target = _cache_dir() / f"slide_native_{digest.hexdigest()[:16]}.so"
+    if target.exists():
+        try:
+            return _load(target)
+        except OSError:  # damaged, or built against another MuJoCo: build it again
+            target.unlink(missing_ok=True)
+    if not _build(target):
+        return None
+    try:
+        return _load(target)
+    except OSError as error:  # e.g. a MuJoCo without the symbols the loop needs
+        _note(f"does not load ({error})")
+        return None
 
 
 def _load(path: Path):
@@ -118,6 +159,8 @@ def _load(path: Path):
     p, i, i64 = ctypes.c_void_p, ctypes.c_int, ctypes.c_int64
     lib.tw_step.argtypes = [p, p, p, p, i, i64, p, i, p, p, i]
     lib.tw_step.restype = i
+    lib.tw_run.argtypes = [p, p, p, p, i, p, p, p, p, i64, i, p, i, p, p, i]
+    lib.tw_run.restype = i
     lib.tw_chunk.argtypes = [
         p, p, p, p, i, p, p, p, i, p, p, i, p, p, p, i, p, i64, i, p, i, p, p, p, i,
     ]  # fmt: skip
@@ -187,6 +230,29 @@ class NativeSlide:
         if status:
             raise mujoco.FatalError(error.value.decode(errors="replace"))
 
+    def run(self, model, data, plan, first: int) -> tuple[np.ndarray, int, str]:
+        """Stretches of simulation 0 on ``data`` in C (`tw_run`), stopping at a MuJoCo
+        warning: ``plan`` (stretch_end (J,), ctrl (J, 2), record_row (J,), nrecord). Returns
+        (the recorded sensor rows (nrecord, nsensordata), status 0 ran / 1 warned / 2 raised,
+        MuJoCo's message); where it stopped, ``data`` is the caller's to set back."""
+        stretch_end, ctrl, record_row, nrecord = plan
+        if not ctrl.flags.c_contiguous:
+            raise ValueError("the C slide loop needs the stretches' commands C-contiguous")
+        steps, nstretch = int(stretch_end[-1]) - first, len(stretch_end)
+        cap = 2 * steps + 2 * nstretch + 4
+        events = np.empty((cap, 4), dtype=np.int64)
+        out = np.zeros((nrecord, data.sensordata.shape[0]))
+        count, error = ctypes.c_int(0), ctypes.create_string_buffer(ERROR_SIZE)
+        sim = self._sim(0)  # alive through the call
+        status = self.lib.tw_run(
+            ctypes.addressof(self._consts), model._address, data._address,
+            ctypes.addressof(sim), nstretch, stretch_end.ctypes.data, ctrl.ctypes.data,
+            record_row.ctypes.data, out.ctypes.data, first, 1, events.ctypes.data, cap,
+            ctypes.byref(count), error, ERROR_SIZE,
+        )  # fmt: skip
+        self._record(events, count.value)
+        return out, status, error.value.decode(errors="replace")
+
     def chunk_batch(self, models, datas, sims, arrays, plan, first, stop_on_warning, pool):
         """Stretches of the simulations ``sims`` (int array) of a batch in C (`tw_chunk`), one
         thread per scratch MjData of ``datas`` (on ``pool``, a thread pool, when there are
@@ -207,7 +273,7 @@ class NativeSlide:
         rows = (_Sim * count)(*[self._sim(int(s)) for s in sims])
         pointers = (ctypes.c_void_p * count)(*[models[int(s)]._address for s in sims])
         ids = np.ascontiguousarray(sims, dtype=np.int32)
-        out = np.zeros((count, nrecord, sensordata.shape[1]))  # a stopped run's stay 0
+        out = np.zeros((count, nrecord, sensordata.shape[1]))
         status = np.zeros(count, dtype=np.int32)
         errors = ctypes.create_string_buffer(count * ERROR_SIZE)
         taken = ctypes.c_int(0)
@@ -228,7 +294,13 @@ class NativeSlide:
         if pool is None or len(threads) == 1:
             found = [run(data) for data in threads]
         else:
-            found = list(pool.map(run, threads))
+            futures = [pool.submit(run, data) for data in threads]
+            try:
+                found = [future.result() for future in futures]
+            except BaseException:  # a Ctrl-C: no thread may go on writing the batch's rows
+                for future in futures:
+                    future.exception()  # waits
+                raise
         before = len(self.slide.events)
         for events, nevents in found:
             self._record(events, nevents)

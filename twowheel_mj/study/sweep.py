@@ -495,41 +495,52 @@ def _run_here(cases, chunks, take, record_every, nthread, max_batch, progress, p
     ``benchmarks/sweep_speed.py``). A chunk's rows are taken once measured, in order; an
     interrupt keeps every chunk whose runs finished."""
     now = [(0, 0, 0)]
-    measuring: list = []  # [(chunk, future of its rows)] at most one
+    measuring: list = []  # [(chunk, future of its rows)], in the chunks' order
 
     def within(steps: int, steps_total: int) -> None:
         before, chunk_steps, total = now[0]
         if progress is not None and steps < steps_total:  # the chunk's end is take()'s
             progress(before + chunk_steps * steps / steps_total, total)
 
-    def measured() -> None:
-        """Take the rows of the chunk being measured (waiting for them)."""
-        if measuring:
+    def measured(keep: int = 0) -> None:
+        """Take the rows of the chunks being measured, in order, waiting for them, until
+        ``keep`` are left (a chunk whose measuring failed is dropped, and its error raised)."""
+        while len(measuring) > keep:
             chunk, future = measuring[0]
-            rows = future.result()
-            measuring.clear()
+            try:
+                rows = future.result()
+            except KeyboardInterrupt:  # the wait was interrupted: the chunk is still to take
+                raise
+            except BaseException:
+                measuring.pop(0)
+                raise
+            measuring.pop(0)
             take(chunk, rows)
 
     with ThreadPoolExecutor(1, thread_name_prefix="twowheel_mj-measure") as measurer:
         try:
             for chunk in chunks:
                 before, chunk_steps, total = position(chunk)
-                if measuring:  # its runs are done: count them
-                    before += position(measuring[0][0])[1]
+                before += sum(position(c)[1] for c, _ in measuring)  # run, not yet taken
                 now[0] = (before, chunk_steps, total)
                 try:
                     runs = run_cases([cases[i] for i in chunk], record_every=record_every,
                                      nthread=nthread, max_batch=max_batch,
                                      progress=within)  # fmt: skip
                 except SweepInterrupted as interrupted:  # keep the runs that finished
-                    measured()
-                    take(chunk, _keyed_rows(interrupted.results, record_every))
+                    try:
+                        measured()
+                    finally:
+                        take(chunk, _keyed_rows(interrupted.results, record_every))
                     raise
-                measured()
                 measuring.append((chunk, measurer.submit(_keyed_rows, runs, record_every)))
+                measured(keep=1)  # the chunk before, measured while this one ran
             measured()
-        except KeyboardInterrupt:  # between chunks, or while waiting for the measuring
-            measured()
+        except BaseException:  # a Ctrl-C between chunks or while waiting, or a failure
+            try:  # every chunk whose runs finished is kept
+                measured()
+            except Exception:  # a measuring that failed too: the first failure is the news
+                pass
             raise
 
 
