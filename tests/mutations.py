@@ -253,6 +253,25 @@ MUTATIONS = (
         "tests/test_slide_native.py", "tests/test_batch_rolled.py",
     ),
     _one(
+        "c-slide-rollback-not-restored", "twowheel_mj/physics/slide_native.c",
+        "  if (status) {  // as before the call, for the stepped way",
+        "  if (0) {  // as before the call, for the stepped way",
+        "tests/test_batch_rolled.py",
+    ),
+    _one(
+        "c-slide-warnings-swallowed", "twowheel_mj/physics/slide_native.c",
+        "    if (forward_to) {", "    if (0) {",
+        "tests/test_slide_native.py",
+    ),
+    _one(
+        "sweep-interrupt-drops-the-chunk-that-ran", "twowheel_mj/study/sweep.py",
+        "            except KeyboardInterrupt:  # the wait was interrupted: the chunk is still to take\n"
+        "                raise\n",
+        "            except KeyboardInterrupt:  # the wait was interrupted: the chunk is still to take\n"
+        "                measuring.clear()\n                raise\n",
+        "tests/test_nothing_lost.py",
+    ),
+    _one(
         "c-slide-error-loses-the-function", "twowheel_mj/physics/slide_native.c",
         '"%s: %s", msg->func, msg->subject', '"%s", msg->subject',
         "tests/test_slide_native.py",
