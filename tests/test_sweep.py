@@ -95,14 +95,18 @@ def test_sweep_rows_measure_the_physics_of_their_own_case():
     assert abs(rows[(6.0, 0.5)]["yaw_rate_error"]) > 10 * slip.SLIDE_THRESHOLD
 
 
-def test_a_flip_stops_only_that_run_at_the_serial_runners_time():
+@pytest.mark.parametrize("rolled", [True, False], ids=["rolled", "stepped"])
+def test_a_flip_stops_only_that_run_at_the_serial_runners_time(rolled):
     # com_height 3 m and mu = 2 (mu h / L = 3.3: it tips long before it slides) flips at
     # 2.958 s (measured); at mu = 1 (and 1.5) the step start spins the wheels up in the air and
     # they land sliding, and the sliding wheels no longer hop it over as the former soft
     # contact did.
     tall = VehicleParams(com_height=3.0, friction=2.0)
     cases = [sweep.Case(0.0, 9.0, 3.0, tall), sweep.Case(2.0, 5.0, 3.0, VehicleParams())]
-    flipped, fine = sweep.run_cases(cases)
+    # Rolled, the flip is found in a chunk's samples; stepped, by the batch's own check (planted
+    # there, a flip's samples one short: once the C loop found every rolled flip itself, only
+    # the stepped case caught it).
+    flipped, fine = sweep.run_cases(cases, rolled=rolled)
     with pytest.raises(SimulationError) as error:  # a sweep runs saturated servos too
         simulate(cases[0].program(), tall, max_wheel_lift=None, profile="step",
                  allow_saturation=True)  # fmt: skip
