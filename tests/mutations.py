@@ -265,11 +265,15 @@ MUTATIONS = (
     ),
     _one(
         "sweep-interrupt-drops-the-chunk-that-ran", "twowheel_mj/study/sweep.py",
-        "            except KeyboardInterrupt:  # the wait was interrupted: the chunk is still to take\n"
-        "                raise\n",
-        "            except KeyboardInterrupt:  # the wait was interrupted: the chunk is still to take\n"
-        "                measuring.clear()\n                raise\n",
+        "the chunk is still to take\n                raise\n",
+        "the chunk is still to take\n                measuring.clear()\n                raise\n",
         "tests/test_nothing_lost.py",
+    ),
+    _one(
+        "single-run-error-taken-for-a-chunk", "twowheel_mj/physics/rolled.py",
+        "        if status:\n            if status == 2:",
+        "        if status == 1:\n            if status == 2:",
+        "tests/test_rolled.py::test_a_mujoco_error_inside_a_chunk_raises_as_the_stepped_loop_does",
     ),
     _one(
         "c-slide-error-loses-the-function", "twowheel_mj/physics/slide_native.c",

@@ -374,3 +374,31 @@ def test_a_measuring_that_fails_raises_and_keeps_the_chunks_after_it(monkeypatch
     )
     assert isinstance(stopped, ValueError) and "chunk 0" in str(stopped)
     assert taken == [([2, 3], ["run 2", "run 3"])]  # the one that had run when it surfaced
+
+
+def test_a_second_ctrl_c_keeps_the_chunks_in_their_order(monkeypatch):
+    # The third chunk is interrupted (a sweep's Ctrl-C, its finished runs kept) while the
+    # second is still measured, and a second Ctrl-C lands in that wait: the chunks are taken
+    # in their order all the same (planted: the interrupted chunk taken before the one still
+    # measured; this test failed with [0, 1], [4, 5], [2, 3]).
+    import _thread
+    import time
+
+    from twowheel_mj.study.sweep import SweepInterrupted
+
+    def run_cases(cases, **kwargs):
+        if cases[0] == 4:
+            raise SweepInterrupted([f"run {case}" for case in cases[:1]])
+        return [f"run {case}" for case in cases]
+
+    def measure(runs, record_every):
+        if runs and runs[0] == "run 2":
+            time.sleep(0.2)
+            _thread.interrupt_main()
+            time.sleep(0.2)
+        return list(runs)
+
+    stopped, taken = _pipelined(monkeypatch, run_cases, measure)
+    assert isinstance(stopped, KeyboardInterrupt)
+    assert [chunk for chunk, _ in taken] == [[0, 1], [2, 3], [4, 5]]
+    assert taken[2][1] == ["run 4"]

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import mujoco
 import numpy as np
 import pytest
 from conftest import python_slide_loop
@@ -172,3 +173,21 @@ def test_a_warning_inside_a_chunk_stops_at_the_same_block_with_the_same_message(
         outcomes.append((str(caught.value), caught.value.time, caught.value.segment))
     assert "BADCTRL (between t = 1.008 and 1.498 s)" in outcomes[0][0]
     assert outcomes[1] == outcomes[0]
+
+
+def test_a_mujoco_error_inside_a_chunk_raises_as_the_stepped_loop_does(slide_loop):
+    # An invalid integrator: every mj_step calls mju_error. The chunk is set back and the
+    # stepped way raises MuJoCo's own error, as the stepped loop does (planted: the C loop's
+    # "raised" taken for a finished chunk; the run came back with zero sensors).
+    outcomes = []
+    for drive in (run, rolled.run_schedule):
+        vehicle = Vehicle.build()
+        engine = SingleEngine(vehicle)
+        engine.settle((0.0, 0.0, 0.0))
+        vehicle.model.opt.integrator = 99
+        schedule = Schedule(np.array([0, 600, 1700]), np.array([[1.0, 1.0], [2.0, 2.0]]),
+                            np.array([0, 1]))  # fmt: skip
+        with pytest.raises(mujoco.FatalError) as caught:
+            drive(engine, schedule, record_every=5)
+        outcomes.append(str(caught.value))
+    assert outcomes == ["mj_step: invalid integrator"] * 2

@@ -211,6 +211,8 @@ class _Runner:
             model, data, (stretch_end, ctrl, record_row, len(steps)), first
         )
         if status:
+            if status == 2:  # MuJoCo raised mid-step: its data's stack is left as it was
+                mujoco.mj_resetData(model, data)
             mujoco.mj_setState(model, data, self._saved, _WHOLE)
             data.sensordata[:] = sensors0
             data.warning.number[:] = 0  # a chunk starts with none (`run`)

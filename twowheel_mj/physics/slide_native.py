@@ -33,6 +33,7 @@ import numpy as np
 __all__ = ["NativeBatch", "NativeSlide", "compiler", "library"]
 
 _SOURCE = Path(__file__).with_name("slide_native.c")
+_OUT = Path("SLIDE_NATIVE_OUT")  # the output path's place in `_command`'s command
 _LOCK = threading.Lock()
 _LOADED: list = []  # [library or None] once tried
 
@@ -71,7 +72,11 @@ def _cache_dir() -> Path:
 def compiler() -> list[str] | None:
     """The C compiler's command (``$CC``, split as a shell would, else ``cc`` or ``gcc`` on
     the PATH), or None."""
-    given = shlex.split(os.environ.get("CC", ""))
+    try:
+        given = shlex.split(os.environ.get("CC", ""))
+    except ValueError:  # an unbalanced quote: no command to run
+        _note("has no compiler to build it ($CC does not parse)")
+        return None
     if given:
         return given
     found = shutil.which("cc") or shutil.which("gcc")
@@ -83,6 +88,8 @@ def _command(source: Path, out: Path) -> list[str] | None:
     cc = compiler()
     package = Path(mujoco.__file__).parent
     libraries = sorted(package.glob("libmujoco.so*")) + sorted(package.glob("libmujoco*.dylib"))
+    if cc is not None and not libraries:
+        _note(f"finds no MuJoCo library to link in {package}")
     if cc is None or not libraries:
         return None
     return [
@@ -96,14 +103,13 @@ def _note(why: str) -> None:
     print(f"twowheel_mj: the C slide loop {why}; the Python loop runs", file=sys.stderr)
 
 
-def _build(target: Path) -> bool:
-    """Compile `slide_native.c` into ``target``; False (and a note on stderr) if it fails."""
+def _build(target: Path, command: list[str]) -> bool:
+    """Compile `slide_native.c` into ``target`` by ``command`` (`_command`'s, its output path
+    `_OUT`); False (and a note on stderr) if it fails."""
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent) as scratch:
         built = Path(scratch) / target.name
-        command = _command(_SOURCE, built)
-        if command is None:
-            return False
+        command = [str(built) if part == str(_OUT) else part for part in command]
         try:
             result = subprocess.run(command, capture_output=True, text=True, check=False)
         except OSError as error:  # the compiler named cannot be run
@@ -134,7 +140,7 @@ def library():
 
 def _built_library():
     # The build's every input in its name: the source, the command, MuJoCo's version and place.
-    command = _command(_SOURCE, Path("OUT"))
+    command = _command(_SOURCE, _OUT)
     if command is None:
         return None
     digest = hashlib.sha256(_SOURCE.read_bytes())
@@ -145,7 +151,7 @@ def _built_library():
             return _load(target)
         except OSError:  # damaged, or built against another MuJoCo: build it again
             target.unlink(missing_ok=True)
-    if not _build(target):
+    if not _build(target, command):
         return None
     try:
         return _load(target)

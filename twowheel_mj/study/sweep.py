@@ -22,7 +22,7 @@ import hashlib
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -527,11 +527,11 @@ def _run_here(cases, chunks, take, record_every, nthread, max_batch, progress, p
                     runs = run_cases([cases[i] for i in chunk], record_every=record_every,
                                      nthread=nthread, max_batch=max_batch,
                                      progress=within)  # fmt: skip
-                except SweepInterrupted as interrupted:  # keep the runs that finished
-                    try:
-                        measured()
-                    finally:
-                        take(chunk, _keyed_rows(interrupted.results, record_every))
+                except SweepInterrupted as interrupted:  # keep the runs that finished, in order
+                    finished = Future()
+                    finished.set_result(_keyed_rows(interrupted.results, record_every))
+                    measuring.append((chunk, finished))
+                    measured()
                     raise
                 measuring.append((chunk, measurer.submit(_keyed_rows, runs, record_every)))
                 measured(keep=1)  # the chunk before, measured while this one ran
