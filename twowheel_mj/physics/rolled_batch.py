@@ -31,14 +31,15 @@ What a chunk cannot do in C, it does the stepped way, each simulation deciding f
 - a flip (chassis past 45 deg) is found in a rolled chunk's samples: the run stops at the first
   flipped sample, its time and the samples up to it those of the stepped loop.
 
-Every other simulation keeps its rolled chunk. Where the time goes, on a tenth of the slip map
-(100 runs of 10 s in one batch, 45 of which slide) under
+Every other simulation keeps its rolled chunk. Where the time went on this path, on a tenth of
+the slip map (100 runs of 10 s in one batch, 45 of which slide) under
 ``python -m cProfile -s tottime benchmarks/sweep_speed.py --parts 4 --quick --no-baselines``
 (6.3 s in all, load 1.0-1.1, 2026-12-17): the rollout 2.45 s; the chunks' own Python (controls,
 records, slide probe) 0.2 s; the stepped way 2.8 s (one ``Batch.step`` call per physics step
 while any run of the batch slides, and a slide update after it: 3,369 calls, 0.84 s of them in
 C; the updates 1.2 s); compiling and copying the models 0.1 s (they are built without the scene's
-textures); the metrics 0.4 s.
+textures); the metrics 0.4 s. On the C loop's path the same tenth took 4.2 s under cProfile, 2.4 s
+of it waiting for the C threads.
 """
 
 from __future__ import annotations
