@@ -236,18 +236,6 @@ static int step_one(const tw_slide* c, mjModel* m, mjData* d, const tw_sim* s, i
   return 0;
 }
 
-// One simulation stepped on its own MjData (a single run's).
-int tw_step(const tw_slide* c, mjModel* m, mjData* d, tw_sim* s, int nstep, int64_t steps_run,
-            int64_t* events, int cap, int* nevents, char* error, int error_size) {
-  tw_events list = {events, 0, cap};
-  int status = step_one(c, m, d, s, 0, nstep, steps_run, &list);
-  *nevents = list.count;
-  if (status) {
-    snprintf(error, error_size, "%s", error_text);
-  }
-  return status;
-}
-
 // Stretches of steps of one simulation on ``d``: stretch j runs from the end of stretch j - 1
 // (``first`` for j = 0) to ``stretch_end[j]`` with servo command ``ctrl[j]`` (rad/s) sent at
 // its start, in one `step_one` call (a chunk of an open-loop schedule, as its stepped loop takes

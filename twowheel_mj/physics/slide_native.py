@@ -163,8 +163,6 @@ def _built_library():
 def _load(path: Path):
     lib = ctypes.CDLL(str(path))
     p, i, i64 = ctypes.c_void_p, ctypes.c_int, ctypes.c_int64
-    lib.tw_step.argtypes = [p, p, p, p, i, i64, p, i, p, p, i]
-    lib.tw_step.restype = i
     lib.tw_run.argtypes = [p, p, p, p, i, p, p, p, p, i64, i, p, i, p, p, i]
     lib.tw_run.restype = i
     lib.tw_chunk.argtypes = [
@@ -221,26 +219,24 @@ class NativeSlide:
         return row
 
     def step(self, model: mujoco.MjModel, data: mujoco.MjData, nstep: int, steps_run: int) -> None:
-        """`SingleEngine.step` of simulation 0 on ``data``; raises ``mujoco.FatalError`` with
-        MuJoCo's message where ``mj_step`` raised."""
-        cap = 2 * nstep + 4
-        events = np.empty((cap, 4), dtype=np.int64)
-        count, error = ctypes.c_int(0), ctypes.create_string_buffer(ERROR_SIZE)
-        sim = self._sim(0)  # alive through the call
-        status = self.lib.tw_step(
-            ctypes.addressof(self._consts), model._address, data._address,
-            ctypes.addressof(sim), nstep, steps_run, events.ctypes.data, cap,
-            ctypes.byref(count), error, ERROR_SIZE,
-        )  # fmt: skip
-        self._record(events, count.value)
+        """`SingleEngine.step` of simulation 0 on ``data``: ``nstep`` physics steps after
+        ``steps_run``, one stretch (`run`) on the command in ``data.ctrl``; raises
+        ``mujoco.FatalError`` with MuJoCo's message where ``mj_step`` raised."""
+        command = np.ascontiguousarray(data.ctrl[self.slide.motors])[None]
+        plan = (np.array([steps_run + nstep], dtype=np.int64), command,
+                np.full(1, -1, dtype=np.int32), 0)  # fmt: skip
+        _, status, message = self.run(model, data, plan, steps_run, stop_on_warning=False)
         if status:
-            raise mujoco.FatalError(error.value.decode(errors="replace"))
+            raise mujoco.FatalError(message)
 
-    def run(self, model, data, plan, first: int) -> tuple[np.ndarray, int, str]:
+    def run(
+        self, model, data, plan, first: int, *, stop_on_warning: bool = True
+    ) -> tuple[np.ndarray, int, str]:
         """Stretches of simulation 0 on ``data`` in C (`tw_run`), stopping at a MuJoCo
-        warning: ``plan`` (stretch_end (J,), ctrl (J, 2), record_row (J,), nrecord). Returns
-        (the recorded sensor rows (nrecord, nsensordata), status 0 ran / 1 warned / 2 raised,
-        MuJoCo's message); where it stopped, ``data`` is the caller's to set back."""
+        warning (unless not ``stop_on_warning``): ``plan`` (stretch_end (J,), ctrl (J, 2),
+        record_row (J,), nrecord). Returns (the recorded sensor rows (nrecord, nsensordata),
+        status 0 ran / 1 warned / 2 raised, MuJoCo's message); where it stopped, ``data`` is
+        the caller's to set back."""
         stretch_end, ctrl, record_row, nrecord = plan
         if not ctrl.flags.c_contiguous:
             raise ValueError("the C slide loop needs the stretches' commands C-contiguous")
@@ -253,7 +249,8 @@ class NativeSlide:
         status = self.lib.tw_run(
             ctypes.addressof(self._consts), model._address, data._address,
             ctypes.addressof(sim), nstretch, stretch_end.ctypes.data, ctrl.ctypes.data,
-            record_row.ctypes.data, out.ctypes.data, first, 1, events.ctypes.data, cap,
+            record_row.ctypes.data, out.ctypes.data, first, int(stop_on_warning),
+            events.ctypes.data, cap,
             ctypes.byref(count), error, ERROR_SIZE,
         )  # fmt: skip
         self._record(events, count.value)
