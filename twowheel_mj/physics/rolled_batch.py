@@ -91,9 +91,10 @@ def run_batch_schedule(
     progress: Callable[[int], None] | None = None,
 ) -> Recording:
     """`twowheel_mj.physics.loop.run` of an open-loop ``schedule`` (commands (K, nsim, 2)) on a
-    settled `BatchEngine`, the steps taken by ``Batch.rollout`` in chunks of about
-    ``chunk_steps``; the same `Recording`, and the same ``status``, ``fail_time``, ``message``
-    and ``n_recorded`` on the engine.
+    settled `BatchEngine`, the steps taken in C in chunks of about ``chunk_steps`` (by the
+    slide model's C loop where the engine has it, else by ``Batch.rollout``); the same
+    `Recording`, and the same ``status``, ``fail_time``, ``message`` and ``n_recorded`` on the
+    engine.
 
     ``chunk_steps`` defaults to `BATCH_CHUNK_STEPS` (read at the call). ``progress`` is called
     with the physics steps of each chunk summed over the simulations.

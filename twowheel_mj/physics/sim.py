@@ -319,8 +319,9 @@ def run_plan(
 ) -> Trajectory:
     """Settle ``vehicle`` at ``plan.pose0`` and drive the plan's schedule (see `simulate`).
 
-    ``rolled``: step it in C by ``mujoco.rollout`` in chunks (`run_schedule`), else one
-    stepping call per piece and sample (`run`); the trajectory is the same bit for bit."""
+    ``rolled``: step it in C in chunks (`run_schedule`: by the slide model's C loop where it
+    builds, else by ``mujoco.rollout``), else one stepping call per piece and sample (`run`);
+    the trajectory is the same bit for bit."""
     engine = SingleEngine(vehicle, max_wheel_lift=max_wheel_lift)
     engine.settle(plan.pose0)
     if any(plan.initial_speeds):

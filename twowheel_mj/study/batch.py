@@ -4,11 +4,12 @@
 once by `Vehicle.build` (as the serial runner does, without the scene's textures: the physics
 is the same, the compile and each model copy cheaper) and handed to the batch through
 ``Batch.set_models``, so structural variants (cone, wheel shape, masses, CoM) and numeric ones
-share one batch. The steps are rolled out in C (``Batch.rollout``, a chunk of every simulation's
-per-step servo commands at a time, `twowheel_mj.physics.rolled_batch`), with the stepping core's
-settling, commanding, recording and fault checks (`twowheel_mj.physics.loop`) where a run warns,
-slides or faults, so each recorded trajectory is bit-for-bit the one
-`twowheel_mj.physics.sim.simulate` gives (``tests/test_sweep.py``, ``tests/test_batch_rolled.py``).
+share one batch. The steps are taken in C a chunk at a time (`twowheel_mj.physics.rolled_batch`:
+under the Coulomb slide model by its C loop, `twowheel_mj.physics.slide_native`, slides and all;
+otherwise by ``Batch.rollout``), with the stepping core's settling, commanding, recording and
+fault checks (`twowheel_mj.physics.loop`) where a run warns or faults (and, on the rollout path,
+slides), so each recorded trajectory is bit-for-bit the one `twowheel_mj.physics.sim.simulate`
+gives (``tests/test_sweep.py``, ``tests/test_batch_rolled.py``).
 
 A run the serial runner would stop (a MuJoCo warning, the chassis tilting past 45 deg, an error
 raised inside MuJoCo) is stopped alone and recorded with its status and time; the wheel-lift stop
@@ -190,9 +191,9 @@ def run_cases(
       max_batch: most simulations per batch.
       progress: called as ``progress(done, total)`` in physics steps summed over all cases,
         after every chunk of every batch (every sample when not ``rolled``).
-      rolled: step the batches in C by ``Batch.rollout`` in chunks (`run_batch_schedule`),
-        else one stepping call per piece and sample (`twowheel_mj.physics.loop.run`); the
-        results are the same bit for bit.
+      rolled: step the batches in C in chunks (`run_batch_schedule`), else one stepping call
+        per piece and sample (`twowheel_mj.physics.loop.run`); the results are the same bit
+        for bit.
 
     Raises:
       ValueError: bad arguments, or a case's wheel speed beyond its servo range (before any
