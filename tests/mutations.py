@@ -276,6 +276,19 @@ MUTATIONS = (
         "tests/test_rolled.py::test_a_mujoco_error_inside_a_chunk_raises_as_the_stepped_loop_does",
     ),
     _one(
+        "c-period-fault-never-checked", "twowheel_mj/physics/loop.py",
+        "        if not fine:\n            self._unchecked = 1\n            self.check()\n"
+        "        return True",
+        "        return True",
+        "tests/test_stepper.py::test_a_fault_ends_the_episode",
+    ),
+    _one(
+        "c-period-speed-axes-swapped", "twowheel_mj/physics/slide_native.c",
+        "out[3] = r[6] * cos(heading) + r[7] * sin(heading);",
+        "out[3] = r[7] * cos(heading) + r[6] * sin(heading);",
+        "tests/test_stepper_observations.py",
+    ),
+    _one(
         "c-slide-error-loses-the-function", "twowheel_mj/physics/slide_native.c",
         '"%s: %s", msg->func, msg->subject', '"%s", msg->subject',
         "tests/test_slide_native.py",

@@ -38,7 +38,7 @@ def _stepped(vehicle, segments, *, start_speeds=(0.0, 0.0), record_every=5):
 
 
 @pytest.mark.parametrize("start", ["rest", "at-speed"])
-def test_stepped_commands_equal_the_program_bit_for_bit(vehicle, start):
+def test_stepped_commands_equal_the_program_bit_for_bit(vehicle, start, slide_loop):
     """The same commands through the step API and through `simulate` (step profile): every
     recorded array is identical, so the two paths share the servo model, settling and loop."""
     program = Program(SEGMENTS, half_width=L)
@@ -108,7 +108,7 @@ def test_observation_is_the_recorded_state(vehicle):
     assert obs.normal_force.sum() == pytest.approx(weight, rel=1e-6)
 
 
-def test_every_period_end_is_a_sample(vehicle):
+def test_every_period_end_is_a_sample(vehicle, slide_loop):
     """A sample period that does not divide the control period still samples each period's end
     (what `trajectory` shares with the observations)."""
     stepper = Stepper(vehicle=vehicle, control_period=0.02, record_every=7)
@@ -279,7 +279,7 @@ def test_a_period_that_could_turn_pi_is_refused(vehicle):
     Stepper(vehicle=vehicle, control_period=0.5)
 
 
-def test_a_fault_ends_the_episode():
+def test_a_fault_ends_the_episode(slide_loop):
     """A light robot commanded a full-range spin jump bounces off the floor: the lift check
     fires, ``fault`` holds it, and the next step refuses to run on."""
     stepper = Stepper(VehicleParams.indoor(), max_wheel_lift=1e-4)  # 0.1 mm: any bounce

@@ -67,7 +67,7 @@ CASES = {
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_every_observation_is_the_sensors_read_by_name(case):
+def test_every_observation_is_the_sensors_read_by_name(case, slide_loop):
     """200 periods of commands that change every period (a random third of them anywhere in
     the servo range: on mu = 0.3 they slide); each observation equals the slow path's."""
     changes, options = CASES[case]
@@ -101,7 +101,7 @@ def test_every_observation_is_the_sensors_read_by_name(case):
 
 
 @pytest.mark.parametrize("action", ["wheels", "twist"])
-def test_env_observations_equal_those_built_from_the_stepper_observation(action):
+def test_env_observations_equal_those_built_from_the_stepper_observation(action, slide_loop):
     """`TrackEnv.step` reads the stepper's floats: its observation equals, bit for bit, the
     vector built from `Stepper.observation`'s arrays (the former path) over 200 steps."""
     gymnasium = pytest.importorskip("gymnasium")  # noqa: F841  (the env needs it)

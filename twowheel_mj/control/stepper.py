@@ -39,6 +39,7 @@ from twowheel_mj.physics.faults import MAX_WHEEL_LIFT, SimulationError
 from twowheel_mj.physics.loop import Loop
 from twowheel_mj.physics.params import VehicleParams
 from twowheel_mj.physics.sim import check_record_every
+from twowheel_mj.physics.slide_native import NativePeriod
 from twowheel_mj.physics.trajectory import Trajectory
 from twowheel_mj.physics.vehicle import Vehicle, yaw_of_floats
 from twowheel_mj.utils.inputs import choice, finite_number, integer
@@ -161,6 +162,7 @@ class Stepper:
         )  # fmt: skip
         self._rest = (0.0, 0.0)  # the wheel centres' rest heights (m), set at the reset
         self._engine: SingleEngine | None = None
+        self._period: NativePeriod | None = None
         self._loop: Loop | None = None
         self.fault: SimulationError | None = None
         self._pose0 = (0.0, 0.0, 0.0)
@@ -194,6 +196,11 @@ class Stepper:
             engine.set_motion(v_left, v_right)
         self._engine = engine
         self._rest = engine._faults.rest_floats
+        self._period = None  # the control period in C, where the slide model's C loop builds
+        if engine.native is not None:
+            picked = self._pick(range(engine.model.nsensordata))  # the indices it reads
+            self._period = NativePeriod(engine.native, engine, picked, self.control_steps,
+                                        _TWO_PI)  # fmt: skip
         # The first command is the first step's: the motion set here is the state, not a command.
         self._loop = Loop(engine, record_every=self.record_every)
         self._command = (v_left, v_right)
@@ -255,11 +262,22 @@ class Stepper:
         if until is not None:
             n = min(n, self._steps_until(until))
         previous, self._command = self._command, (v_left, v_right)
-        values = None
+        values = state = None
         try:
             if self.hold == "step":  # a setpoint jump: one stepping call in C, one read after it
                 r = self.wheel_radius
-                values = loop.hold((v_left / r, v_right / r), self._segment, n)
+                period = self._period
+                if period is not None:  # the whole period in C, observation and all
+                    block = period.block
+                    block.heading = self._heading
+                    block.command[0], block.command[1] = v_left, v_right
+                if period is not None and loop.hold_in_c(
+                    (v_left / r, v_right / r), self._segment, n, period
+                ):
+                    state = block.state[:]  # fine: else `check` raised
+                    self._heading = block.heading
+                else:
+                    values = loop.hold((v_left / r, v_right / r), self._segment, n)
             else:  # a straight line from the last setpoint to this one over the period
                 start = np.array(previous) / self.wheel_radius
                 change = np.array((v_left, v_right)) / self.wheel_radius - start
@@ -274,6 +292,8 @@ class Stepper:
             self.fault = error
         if not self.record:
             loop.forget()
+        if state is not None:
+            return state
         if values is None:
             values = self._engine.sensordata.tolist()
         return self._state(values)

@@ -167,6 +167,33 @@ class Loop:
             self.check()
         return values
 
+    def hold_in_c(self, ctrl: tuple[float, float], segment: int, nstep: int, period) -> bool:
+        """`hold` with its fast path's steps, sample row and fault check in C (``period``, a
+        `twowheel_mj.physics.slide_native.NativePeriod`, whose ``block.state`` then holds the
+        observation's numbers): True when it ran there; False when `hold`'s general path is
+        needed (a sample inside the period, unchecked samples, a longer period): the caller
+        calls `hold`. The same samples, sends, checks and recording bit for bit."""
+        step, every = self.step, self.record_every
+        if nstep > every - step % every or self._unchecked or nstep > period.max_steps:
+            return False
+        engine = self.engine
+        engine.set_ctrl(ctrl)
+        self.change_steps.append(step)
+        self.change_ctrl.append(ctrl)
+        self.change_segment.append(segment)
+        rows = self.rows
+        if rows.n == len(rows.data):
+            rows.grow()
+        fine = period.run(nstep, engine.steps_run, rows)
+        engine.steps_run += nstep
+        self.step += nstep
+        rows.n += 1
+        self.steps.append(self.step)
+        if not fine:
+            self._unchecked = 1
+            self.check()
+        return True
+
     def sample(self) -> None:
         """Record the sensors now; check the unchecked samples once a block is full."""
         self._record()

@@ -365,3 +365,82 @@ int tw_chunk(const tw_slide* c, mjModel** models, mjData* d, int* next, int coun
   *nevents = list.count;
   return stopped;
 }
+
+typedef struct {  // one control period of a stepper: its inputs and outputs, kept between calls
+  const tw_slide* c;
+  mjModel* m;
+  mjData* d;
+  tw_sim* s;
+  int nstep;              // in: physics steps of the period
+  int64_t steps_run;      // in: physics steps before it
+  mjtNum* row;            // in: where the period's sample goes (nsensordata)
+  int pick[18];           // the sensors an observation reads, in `Stepper._state`'s order
+  int quat_x, quat_y;     // the fault check's quaternion x, y (`LiftCheck.fine`)
+  int lift[2];            // the wheel centres' heights
+  double rest[2];         // their rest heights (m)
+  double max_lift;        // most wheel lift (m); negative: no lift check
+  double min_upright;     // the flip check's bound
+  double two_pi;
+  double heading;         // in: the last observation's heading; out: this one's (rad)
+  double command[2];      // in: the command held (m/s), the observation's last two numbers
+  double state[16];       // out: the observation's numbers, when fine
+  int64_t* events;        // out: the slide switches, (step, 0, wheel, state) each
+  int cap, nevents;
+  int fine;               // out: 1 no warning, upright, wheels down (state written); 0 not
+  char error[512];        // out: MuJoCo's message, when the call returns -1
+} tw_period;
+
+// `Loop.hold`'s fast path and `Stepper._state` of one period: `step_one` of nstep steps, the
+// sample copied to ``row``, the fault check of `SingleEngine.fine`, and, when fine, the
+// observation's 16 numbers (the heading followed from the last one); 0, or -1 when MuJoCo raised.
+int tw_period_run(tw_period* p) {
+  tw_events list = {p->events, 0, p->cap};
+  mjData* d = p->d;
+  int status = step_one(p->c, p->m, d, p->s, 0, p->nstep, p->steps_run, &list);
+  p->nevents = list.count;
+  if (status) {
+    snprintf(p->error, sizeof(p->error), "%s", error_text);
+    return -1;
+  }
+  const mjtNum* v = d->sensordata;
+  memcpy(p->row, v, p->m->nsensordata * sizeof(mjtNum));
+  int fine = 1;
+  for (int w = 0; w < mjNWARNING; w++) {
+    if (d->warning[w].number != 0) {
+      fine = 0;
+    }
+  }
+  double qx = v[p->quat_x], qy = v[p->quat_y];
+  if (!(1.0 - 2.0 * (qx * qx + qy * qy) >= p->min_upright)) {
+    fine = 0;
+  } else if (p->max_lift >= 0.0 && !(v[p->lift[0]] - p->rest[0] <= p->max_lift &&
+                                     v[p->lift[1]] - p->rest[1] <= p->max_lift)) {
+    fine = 0;
+  }
+  p->fine = fine;
+  if (!fine) {
+    return 0;  // the Python side checks, raises and reads the rest
+  }
+  double r[18];
+  for (int k = 0; k < 18; k++) {
+    r[k] = v[p->pick[k]];
+  }
+  // r: x y, quaternion w x y z, linear velocity x y, yaw rate, wheel angles L R, wheel speeds
+  // L R, normal forces L R caster, wheel centre heights L R (`Stepper._pick`).
+  double yaw = atan2(2.0 * (r[2] * r[5] + r[3] * r[4]), 1.0 - 2.0 * (r[4] * r[4] + r[5] * r[5]));
+  double heading = yaw + p->two_pi * nearbyint((p->heading - yaw) / p->two_pi);
+  p->heading = heading;
+  double* out = p->state;
+  out[0] = r[0];
+  out[1] = r[1];
+  out[2] = heading;
+  out[3] = r[6] * cos(heading) + r[7] * sin(heading);
+  for (int k = 0; k < 8; k++) {
+    out[4 + k] = r[8 + k];  // yaw rate, angles, speeds, normal forces
+  }
+  out[12] = r[16] - p->rest[0];
+  out[13] = r[17] - p->rest[1];
+  out[14] = p->command[0];
+  out[15] = p->command[1];
+  return 0;
+}

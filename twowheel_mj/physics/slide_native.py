@@ -30,7 +30,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-__all__ = ["NativeBatch", "NativeSlide", "compiler", "library"]
+__all__ = ["NativeBatch", "NativePeriod", "NativeSlide", "compiler", "library"]
 
 _SOURCE = Path(__file__).with_name("slide_native.c")
 _OUT = Path("SLIDE_NATIVE_OUT")  # the output path's place in `_command`'s command
@@ -61,6 +61,20 @@ class _Sim(ctypes.Structure):
         ("last_slip", ctypes.c_void_p),
         ("mu", ctypes.c_double), ("kv", ctypes.c_double * 2), ("torque", ctypes.c_double * 2),
         ("enabled", ctypes.c_int),
+    ]  # fmt: skip
+
+
+class _Period(ctypes.Structure):
+    _fields_ = [
+        ("c", ctypes.c_void_p), ("m", ctypes.c_void_p), ("d", ctypes.c_void_p),
+        ("s", ctypes.c_void_p), ("nstep", ctypes.c_int), ("steps_run", ctypes.c_int64),
+        ("row", ctypes.c_void_p), ("pick", ctypes.c_int * 18), ("quat_x", ctypes.c_int),
+        ("quat_y", ctypes.c_int), ("lift", ctypes.c_int * 2), ("rest", ctypes.c_double * 2),
+        ("max_lift", ctypes.c_double), ("min_upright", ctypes.c_double),
+        ("two_pi", ctypes.c_double), ("heading", ctypes.c_double),
+        ("command", ctypes.c_double * 2), ("state", ctypes.c_double * 16),
+        ("events", ctypes.c_void_p), ("cap", ctypes.c_int), ("nevents", ctypes.c_int),
+        ("fine", ctypes.c_int), ("error", ctypes.c_char * ERROR_SIZE),
     ]  # fmt: skip
 
 
@@ -165,6 +179,8 @@ def _load(path: Path):
     p, i, i64 = ctypes.c_void_p, ctypes.c_int, ctypes.c_int64
     lib.tw_run.argtypes = [p, p, p, p, i, p, p, p, p, i64, i, p, i, p, p, i]
     lib.tw_run.restype = i
+    lib.tw_period_run.argtypes = [p]
+    lib.tw_period_run.restype = i
     lib.tw_chunk.argtypes = [
         p, p, p, p, i, p, p, p, i, p, p, i, p, p, p, i, p, i64, i, p, i, p, p, p, i,
     ]  # fmt: skip
@@ -370,3 +386,62 @@ class NativeBatch:
         arrays = (batch.state, sensordata, batch.warning)
         return self.native.chunk_batch(self.native.slide.models, self._data, sims, arrays,
                                        plan, first, stop_on_warning, self._pool)  # fmt: skip
+
+
+class NativePeriod:
+    """A stepper's control period in C (`tw_period_run`): `Loop.hold`'s fast path (the steps,
+    the slide model's checks, the sample's row, `SingleEngine.fine`'s fault check) and the
+    observation's 16 numbers of `twowheel_mj.control.stepper.Stepper._state`, bit for bit,
+    in one call whose arguments wait in one block (a ctypes call's argument conversion costs
+    what the Python it replaces does).
+
+    Args:
+      native: the engine's `NativeSlide`.
+      engine: the settled `SingleEngine` (its model, data, fault check's rest heights).
+      pick: the 18 sensordata indices `Stepper._state` reads, in its order.
+      max_steps: the most physics steps of a period.
+      two_pi: the stepper's 2 pi (the heading's branch step).
+    """
+
+    def __init__(self, native: NativeSlide, engine, pick, max_steps: int, two_pi: float):
+        from twowheel_mj.physics.faults import MIN_UPRIGHT
+
+        faults = engine._faults
+        self.native = native
+        self._sim = native._sim(0)  # after settling: its friction and servo read
+        self._events = np.empty((2 * max_steps + 4, 4), dtype=np.int64)
+        self.max_steps = max_steps
+        block = _Period()
+        block.c = ctypes.addressof(native._consts)
+        block.m, block.d = engine.model._address, engine.data._address
+        block.s = ctypes.addressof(self._sim)
+        block.pick[:] = [int(k) for k in pick]
+        quat_x, quat_y, left, right = faults._fine_values(list(range(engine.model.nsensordata)))
+        block.quat_x, block.quat_y, block.lift[:] = quat_x, quat_y, (left, right)
+        rest = faults.rest_floats
+        block.rest[:] = rest if rest is not None else (0.0, 0.0)
+        block.max_lift = -1.0 if faults.max_wheel_lift is None else faults.max_wheel_lift
+        block.min_upright, block.two_pi = MIN_UPRIGHT, two_pi
+        block.events, block.cap = self._events.ctypes.data, len(self._events)
+        self.block = block
+        self._address = ctypes.addressof(block)
+        self._run = native.lib.tw_period_run
+        self._rows = None  # (the recording's array, its address) last written into
+
+    def run(self, nstep: int, steps_run: int, rows) -> bool:
+        """One period of ``nstep`` steps after ``steps_run``, its sample into row ``rows.n``
+        of the recording's rows (room made by the caller), the observation from the last
+        heading and the command the caller put in ``block.heading`` and ``block.command``;
+        True when fine (its numbers in ``block.state``, the new heading in ``block.heading``)."""
+        block, data = self.block, rows.data
+        if self._rows is None or self._rows[0] is not data:
+            self._rows = (data, data.ctypes.data, data.strides[0])
+        _, base, stride = self._rows
+        block.nstep, block.steps_run = nstep, steps_run
+        block.row = base + rows.n * stride
+        status = self._run(self._address)
+        if block.nevents:
+            self.native._record(self._events, block.nevents)
+        if status:
+            raise mujoco.FatalError(block.error.decode(errors="replace"))
+        return bool(block.fine)
