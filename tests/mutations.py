@@ -289,6 +289,12 @@ MUTATIONS = (
         "tests/test_stepper_observations.py",
     ),
     _one(
+        "c-period-feedforward-dropped", "twowheel_mj/physics/slide_native.c",
+        "  if (p->feedforward) {  // `ServoFeedforward._servo`",
+        "  if (0) {  // `ServoFeedforward._servo`",
+        "tests/test_stepper.py::test_stepped_commands_equal_the_program_bit_for_bit",
+    ),
+    _one(
         "c-slide-error-loses-the-function", "twowheel_mj/physics/slide_native.c",
         '"%s: %s", msg->func, msg->subject', '"%s", msg->subject',
         "tests/test_slide_native.py",

@@ -37,14 +37,19 @@ def _stepped(vehicle, segments, *, start_speeds=(0.0, 0.0), record_every=5):
     return stepper
 
 
+@pytest.mark.parametrize("record_every", [5, 10])
 @pytest.mark.parametrize("start", ["rest", "at-speed"])
-def test_stepped_commands_equal_the_program_bit_for_bit(vehicle, start, slide_loop):
+def test_stepped_commands_equal_the_program_bit_for_bit(vehicle, start, record_every, slide_loop):
     """The same commands through the step API and through `simulate` (step profile): every
-    recorded array is identical, so the two paths share the servo model, settling and loop."""
+    recorded array is identical, so the two paths share the servo model, settling and loop.
+    A sample every period (10 steps, the default) is a period in C where the C loop builds
+    (`Loop.hold_in_c`; planted there: the servo feedforward left out, which only this case
+    caught); a sample inside each period takes `Loop.hold`'s general path."""
     program = Program(SEGMENTS, half_width=L)
-    expected = simulate(program, vehicle=vehicle, profile="step", start=start, end="at-speed")
+    expected = simulate(program, vehicle=vehicle, profile="step", start=start, end="at-speed",
+                        record_every=record_every)  # fmt: skip
     first = (SEGMENTS[0].v_left, SEGMENTS[0].v_right) if start == "at-speed" else (0.0, 0.0)
-    got = _stepped(vehicle, SEGMENTS, start_speeds=first).trajectory()
+    got = _stepped(vehicle, SEGMENTS, start_speeds=first, record_every=record_every).trajectory()
     for name in ("t", "pose", "segment", "wheel_angle", "wheel_speed", "normal_force", "ctrl"):
         assert np.array_equal(getattr(got, name), getattr(expected, name)), name
     # The reference composes 180 pieces instead of 3: equal to rounding (1e-12 m on 10 m).

@@ -242,10 +242,11 @@ class Stepper:
           ValueError: a command that is not a finite number or beyond the servo range (named),
             an ``until`` not ahead of the current step, stepping before `reset` or after a fault.
         """
-        return self._observation(self._step(v_left, v_right, segment, until))
+        return self._observation(self._step(v_left, v_right, segment, until, array=True))
 
-    def _step(self, v_left, v_right, segment, until) -> list[float]:
-        """`step`'s period; the observation as `_state`'s floats (what `TrackEnv` reads)."""
+    def _step(self, v_left, v_right, segment, until, *, array: bool = False):
+        """`step`'s period; the observation as `_state`'s floats (what `TrackEnv` reads), or
+        with ``array`` possibly as a fresh array of them (for `step`'s `Observation`)."""
         loop = self._loop
         if loop is None or self.fault is not None:
             loop = self._ready()  # raises
@@ -274,7 +275,7 @@ class Stepper:
                 if period is not None and loop.hold_in_c(
                     (v_left / r, v_right / r), self._segment, n, period
                 ):
-                    state = block.state[:]  # fine: else `check` raised
+                    state = period.state.copy() if array else period.state.tolist()  # fine
                     self._heading = block.heading
                 else:
                     values = loop.hold((v_left / r, v_right / r), self._segment, n)
@@ -389,9 +390,10 @@ class Stepper:
                 height_right - rest_right, command_left, command_right]  # fmt: skip
 
     def _observation(self, state: list[float]) -> Observation:
-        """`_state`'s numbers as an `Observation`: one array, each field a view of its part."""
+        """`_state`'s numbers (a list, or a fresh array of them) as an `Observation`: one
+        array, each field a view of its part."""
         loop = self._loop
-        out = np.array(state)
+        out = state if type(state) is np.ndarray else np.array(state)
         return _new_observation(
             Observation,
             (max(loop.step - 1, 0) * loop.dt, out[0:3], out[3:5], out[5:7], out[7:9], out[9:12],

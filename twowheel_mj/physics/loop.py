@@ -177,13 +177,14 @@ class Loop:
         if nstep > every - step % every or self._unchecked or nstep > period.max_steps:
             return False
         engine = self.engine
-        engine.set_ctrl(ctrl)
         self.change_steps.append(step)
         self.change_ctrl.append(ctrl)
         self.change_segment.append(segment)
         rows = self.rows
         if rows.n == len(rows.data):
             rows.grow()
+        block = period.block
+        block.ctrl[0], block.ctrl[1] = ctrl  # sent through the servo model in C (`set_ctrl`)
         fine = period.run(nstep, engine.steps_run, rows)
         engine.steps_run += nstep
         self.step += nstep

@@ -383,6 +383,9 @@ typedef struct {  // one control period of a stepper: its inputs and outputs, ke
   double two_pi;
   double heading;         // in: the last observation's heading; out: this one's (rad)
   double command[2];      // in: the command held (m/s), the observation's last two numbers
+  double ctrl[2];         // in: the wheel speeds it commands (rad/s)
+  int feedforward;        // 1: the servo command through the feedforward (`ServoFeedforward`)
+  double ff_r, ff_length, ff_md, ff_gain;  // its constants: r, L, m d, r / kv
   double state[16];       // out: the observation's numbers, when fine
   int64_t* events;        // out: the slide switches, (step, 0, wheel, state) each
   int cap, nevents;
@@ -396,6 +399,18 @@ typedef struct {  // one control period of a stepper: its inputs and outputs, ke
 int tw_period_run(tw_period* p) {
   tw_events list = {p->events, 0, p->cap};
   mjData* d = p->d;
+  double left = p->ctrl[0], right = p->ctrl[1];
+  if (p->feedforward) {  // `ServoFeedforward._servo` without a rate, operation for operation
+    double r = p->ff_r, length = p->ff_length;
+    double speed = 0.5 * r * (left + right);
+    double rate = r * (right - left) / (2.0 * length);
+    double half = 0.5 * p->ff_md * p->ff_gain;
+    double common = half * rate * rate, differential = half * speed * rate / length;
+    left = left + common + differential + 0.0;
+    right = right + common - differential + 0.0;
+  }
+  d->ctrl[p->c->motors[0]] = left;
+  d->ctrl[p->c->motors[1]] = right;
   int status = step_one(p->c, p->m, d, p->s, 0, p->nstep, p->steps_run, &list);
   p->nevents = list.count;
   if (status) {

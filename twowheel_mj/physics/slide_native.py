@@ -72,7 +72,10 @@ class _Period(ctypes.Structure):
         ("quat_y", ctypes.c_int), ("lift", ctypes.c_int * 2), ("rest", ctypes.c_double * 2),
         ("max_lift", ctypes.c_double), ("min_upright", ctypes.c_double),
         ("two_pi", ctypes.c_double), ("heading", ctypes.c_double),
-        ("command", ctypes.c_double * 2), ("state", ctypes.c_double * 16),
+        ("command", ctypes.c_double * 2), ("ctrl", ctypes.c_double * 2),
+        ("feedforward", ctypes.c_int), ("ff_r", ctypes.c_double),
+        ("ff_length", ctypes.c_double), ("ff_md", ctypes.c_double),
+        ("ff_gain", ctypes.c_double), ("state", ctypes.c_double * 16),
         ("events", ctypes.c_void_p), ("cap", ctypes.c_int), ("nevents", ctypes.c_int),
         ("fine", ctypes.c_int), ("error", ctypes.c_char * ERROR_SIZE),
     ]  # fmt: skip
@@ -423,16 +426,23 @@ class NativePeriod:
         block.max_lift = -1.0 if faults.max_wheel_lift is None else faults.max_wheel_lift
         block.min_upright, block.two_pi = MIN_UPRIGHT, two_pi
         block.events, block.cap = self._events.ctypes.data, len(self._events)
+        servo = engine._servo  # the servo command as `SingleEngine.set_ctrl` makes it
+        block.feedforward = int(servo.enabled)
+        block.ff_r, block.ff_length = servo._r, servo._length
+        block.ff_md, block.ff_gain = servo._md, servo._gain
         self.block = block
+        self.state = np.frombuffer(block.state)  # a view of the numbers `run` writes
         self._address = ctypes.addressof(block)
         self._run = native.lib.tw_period_run
         self._rows = None  # (the recording's array, its address) last written into
 
     def run(self, nstep: int, steps_run: int, rows) -> bool:
-        """One period of ``nstep`` steps after ``steps_run``, its sample into row ``rows.n``
-        of the recording's rows (room made by the caller), the observation from the last
-        heading and the command the caller put in ``block.heading`` and ``block.command``;
-        True when fine (its numbers in ``block.state``, the new heading in ``block.heading``)."""
+        """One period of ``nstep`` steps after ``steps_run``: the servo command of the wheel
+        speeds the caller put in ``block.ctrl`` (rad/s) sent as `SingleEngine.set_ctrl` sends
+        it, its sample into row ``rows.n`` of the recording's rows (room made by the caller),
+        the observation from the last heading and the command (m/s) in ``block.heading`` and
+        ``block.command``; True when fine (its numbers in `state`, the new heading in
+        ``block.heading``)."""
         block, data = self.block, rows.data
         if self._rows is None or self._rows[0] is not data:
             self._rows = (data, data.ctypes.data, data.strides[0])
