@@ -7,7 +7,9 @@ stepping core as `twowheel_mj.physics.sim.simulate` (`twowheel_mj.physics.loop.L
 checks, so a command sequence held until each of a `Program`'s segment ends
 (`Stepper.hold_until`, or `Stepper.step` with ``until``) gives that program's step-profile
 trajectory bit for bit, whatever the control period: a segment whose duration is not a whole
-number of periods ends with a shorter one.
+number of periods ends with a shorter one. A period whose sample is its end (the default) runs
+in one C call where the slide model's C loop builds (`twowheel_mj.physics.slide_native`:
+command, steps, checks, sample and observation), the same numbers as the Python period.
 
 Commands are held for one control period (an integer number of physics steps; periods tick
 from the reset, ``until`` ends one early) and jump between periods, as a motor controller's
