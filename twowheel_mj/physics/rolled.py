@@ -39,6 +39,7 @@ from twowheel_mj.physics.sources import Schedule
 __all__ = [
     "CHUNK_STEPS",
     "run_schedule",
+    "stretches",
 ]
 
 CHUNK_STEPS = 4000
@@ -78,6 +79,22 @@ class _Plan:
         self.servo = engine.servo_rows(commands, accels)
         # A piece ends its segment when the next one belongs to another (or it is the last).
         self.ends_segment = np.append(self.segment[1:] != self.segment[:-1], True)
+
+
+def stretches(plan: _Plan, first: int, end: int, every: int, samples: np.ndarray):
+    """The stepping calls the stepped loop (`twowheel_mj.physics.loop.run`) makes in steps
+    [first, end): each ends at the next sample step (a multiple of ``every``), piece end or
+    ``end``. Returns (each call's end step (J,) int64, the piece each runs (J,), the index of
+    each call's end among ``samples`` (J,) int32, -1 where it takes none), as the C loop of
+    `twowheel_mj.physics.slide_native` takes them."""
+    grid = np.arange(first - first % every + every, end + 1, every)
+    inside = plan.end[(plan.end > first) & (plan.end <= end)]
+    ends = np.union1d(np.union1d(grid, inside), [end]).astype(np.int64)
+    starts = np.concatenate([[first], ends[:-1]])
+    pieces = np.searchsorted(plan.start, starts, side="right") - 1
+    record_row = np.full(len(ends), -1, dtype=np.int32)
+    record_row[np.searchsorted(ends, samples)] = np.arange(len(samples), dtype=np.int32)
+    return ends, pieces, record_row
 
 
 def run_schedule(
@@ -193,18 +210,13 @@ class _Runner:
         data, model = engine.data, engine.model
         last = int(np.searchsorted(plan.start, end - 1, side="right")) - 1
         pieces = np.arange(self.k, last + 1)
-        piece_ends = plan.end[pieces]
-        samples = np.arange(first - first % every + every, end + 1, every)
-        stretch_end = np.union1d(np.union1d(samples, piece_ends[piece_ends <= end]), [end])
-        stretch_end = stretch_end.astype(np.int64)
-        starts = np.concatenate([[first], stretch_end[:-1]])
-        ctrl = np.ascontiguousarray(plan.servo[np.searchsorted(plan.start, starts, "right") - 1])
         # Samples: every sample step, and the end of a segment or of the run off them.
-        ended = pieces[piece_ends <= end]
+        ended = pieces[plan.end[pieces] <= end]
         extra = plan.end[ended[plan.ends_segment[ended] | (ended == len(plan.start) - 1)]]
-        steps = np.union1d(samples, extra).astype(np.int64)
-        record_row = np.full(len(stretch_end), -1, dtype=np.int32)
-        record_row[np.searchsorted(stretch_end, steps)] = np.arange(len(steps), dtype=np.int32)
+        grid = np.arange(first - first % every + every, end + 1, every)
+        steps = np.union1d(grid, extra).astype(np.int64)
+        stretch_end, piece_of, record_row = stretches(plan, first, end, every, steps)
+        ctrl = np.ascontiguousarray(plan.servo[piece_of])
         mujoco.mj_getState(model, data, self._saved, _WHOLE)
         sensors0 = data.sensordata.copy()
         rows, status, _ = engine.native.run(

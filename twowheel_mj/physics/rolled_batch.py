@@ -55,7 +55,7 @@ from mujoco import batch as mjbatch
 from twowheel_mj.physics import loop
 from twowheel_mj.physics.faults import MIN_UPRIGHT
 from twowheel_mj.physics.loop import Recording
-from twowheel_mj.physics.rolled import _Plan
+from twowheel_mj.physics.rolled import _Plan, stretches
 from twowheel_mj.physics.sources import Schedule
 from twowheel_mj.physics.vehicle import upright_of
 
@@ -250,17 +250,10 @@ class _BatchRunner:
         sample step and piece end, its servo command sent at its start); keep their samples
         as `_rolled` does; returns {simulation: first} for each that warned or raised (left as
         it was at ``first``), to go on the stepped way."""
-        engine, plan, every = self.engine, self.plan, self.every
-        piece_ends = plan.end[self._pieces(end)]
-        ends = np.union1d(np.arange(first - first % every + every, end + 1, every),
-                          piece_ends[(piece_ends > first) & (piece_ends <= end)])  # fmt: skip
-        ends = np.union1d(ends, [end]).astype(np.int64)
-        starts = np.concatenate([[first], ends[:-1]])
-        pieces = np.searchsorted(plan.start, starts, side="right") - 1
-        ctrl = np.ascontiguousarray(plan.servo[pieces][:, ids].transpose(1, 0, 2))  # (m, J, 2)
+        engine, plan = self.engine, self.plan
         samples = self.samples[j0:j1]
-        record_row = np.full(len(ends), -1, dtype=np.int32)
-        record_row[np.searchsorted(ends, samples)] = np.arange(len(samples), dtype=np.int32)
+        ends, pieces, record_row = stretches(plan, first, end, self.every, samples)
+        ctrl = np.ascontiguousarray(plan.servo[pieces][:, ids].transpose(1, 0, 2))  # (m, J, 2)
         rows, status, _ = engine.native.chunk(
             ids, engine.batch, engine.sensordata, (ends, ctrl, record_row, len(samples)), first
         )
