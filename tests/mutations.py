@@ -295,6 +295,11 @@ MUTATIONS = (
         "tests/test_stepper.py::test_stepped_commands_equal_the_program_bit_for_bit",
     ),
     _one(
+        "video-signals-not-held-while-ffmpeg-starts", "twowheel_mj/render/video.py",
+        "            with _signals_held():", "            with contextlib.nullcontext():",
+        "tests/test_render.py::test_a_signal_while_ffmpeg_starts_leaves_no_ffmpeg_and_no_file",
+    ),
+    _one(
         "c-slide-error-loses-the-function", "twowheel_mj/physics/slide_native.c",
         '"%s: %s", msg->func, msg->subject', '"%s", msg->subject',
         "tests/test_slide_native.py",

@@ -145,6 +145,36 @@ def test_interrupted_render_leaves_no_file(gl, vehicle, drive, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_signal_while_ffmpeg_starts_leaves_no_ffmpeg_and_no_file(
+    gl, vehicle, drive, tmp_path, monkeypatch
+):
+    # The Ctrl-C (or SIGTERM) lands right after mediapy started ffmpeg, inside its writer's
+    # __enter__, which cleans up after an Exception only. Planted: the signals not held there;
+    # ffmpeg was left running, to write the temporary again once its input closed (a SIGTERM
+    # test of test_bad_input.py found its .part.mp4 in one CI run of five).
+    import signal
+    import time
+
+    import mediapy
+
+    program, trajectory = drive
+    started = []
+    spawn = mediapy._run_ffmpeg
+
+    def spawn_then_interrupt(*args, **kwargs):
+        started.append(spawn(*args, **kwargs))
+        signal.raise_signal(signal.SIGINT)  # a Ctrl-C, before mediapy's writer keeps ffmpeg
+        return started[-1]
+
+    monkeypatch.setattr(mediapy, "_run_ffmpeg", spawn_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        render_video(trajectory, tmp_path / "cut.mp4", vehicle=vehicle, options=SMALL)
+    (process,) = started
+    assert process.poll() is not None  # reaped, not left running
+    time.sleep(0.2)  # (a running ffmpeg would have written by now: its input is closed)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_path_frames_count_the_segments(gl, vehicle):
     program = stadium(half_width=vehicle.geometry.half_width)
     trajectory = simulate(program, vehicle=vehicle, record_every=25, profile="step")

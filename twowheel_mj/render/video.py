@@ -9,9 +9,12 @@ renderer's does.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import shutil
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Generator
 from pathlib import Path
@@ -129,21 +132,59 @@ def render_video(
         VideoRenderer(trajectory, vehicle, program=program, options=options) as renderer,
     ):
         shape = (options.height, options.width)
+        writer = mediapy.VideoWriter(temporary, shape, codec=codec, fps=options.fps, **quality)
         try:
-            with mediapy.VideoWriter(
-                temporary, shape, codec=codec, fps=options.fps, **quality
-            ) as writer:
+            with _signals_held():  # ffmpeg started and the writer knowing it, or neither
+                writer.__enter__()
+            try:
                 for k, image in enumerate(renderer.frames(times)):
                     writer.add_image(image)
                     if report is not None:
                         report(k + 1, len(times), time.perf_counter() - started)
+            finally:
+                writer.close()  # as ``with writer`` would: ffmpeg finishes (or fails) first
         except RuntimeError as error:  # mediapy's ffmpeg failures
             interrupt = _interrupt_behind(error)
             if interrupt is not None:  # ffmpeg died of the same Ctrl-C or SIGTERM
                 raise interrupt from None
             detail = "; ".join(line.strip() for line in str(error).splitlines() if line.strip())
             raise RenderError(f"ffmpeg could not write {str(target)!r}: {detail}") from None
+        except BaseException:  # a Ctrl-C or SIGTERM: no ffmpeg may outlive the temporary
+            _stop_ffmpeg(writer)
+            raise
     return VideoInfo(target, len(times), float(options.fps), time.perf_counter() - started)
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Ctrl-C and SIGTERM held back while the block runs, then delivered (in the main thread;
+    elsewhere no signal lands): mediapy's writer starts ffmpeg in ``__enter__``, which cleans
+    up after an ``Exception`` only, so a signal landing there left an ffmpeg nobody knew of,
+    which wrote the temporary again after it was deleted, once this process's exit closed its
+    input (a ``.part.mp4`` left by a SIGTERM, one CI run in five)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {number: signal.signal(number, lambda n, frame: caught.append(n)) for number in held}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        if caught:
+            signal.raise_signal(caught[0])  # to the handler it was sent to
+
+
+def _stop_ffmpeg(writer) -> None:
+    """Kill and reap the ffmpeg ``writer`` (a ``mediapy.VideoWriter``) started but did not
+    close (a signal that landed while ``close`` waited for it): left alone, it would write the
+    temporary again after it was deleted."""
+    process = getattr(writer, "_proc", None) or getattr(writer, "_popen", None)
+    if process is not None and hasattr(process, "poll") and process.poll() is None:
+        process.kill()
+        process.wait()
 
 
 def _interrupt_behind(error: BaseException) -> KeyboardInterrupt | None:
